@@ -1,0 +1,188 @@
+"""Compiled kernels for the two hot loops: forward kinematics and the error Jacobian.
+
+Each kernel walks one configuration's chain in scalar registers (a 3x4 affine matrix as twelve floats)
+and runs the batch in parallel with ``numba.prange``. The numpy implementations in
+:mod:`robacc.kinematics` compute the same thing and are what the tests compare these against.
+
+Array conventions (all float64, C-contiguous):
+    q       (Q, n)      joint values; Q == 1 broadcasts over the batch
+    params  (P, n, 5)   link parameters [theta, d, a, alpha, beta]; P == 1 broadcasts
+    revolute (n,)       bool, True for a revolute joint (q adds to theta), False for prismatic (to d)
+    base, tool (4, 4)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+
+@njit(inline="always", cache=True)
+def _link(theta, d, a, alpha, beta):  # pragma: no cover - compiled
+    """A = Rot(z, theta) Trans(z, d) Trans(x, a) Rot(x, alpha) Rot(y, beta) (thesis eq A.3), 3x4."""
+    ct = math.cos(theta)
+    st = math.sin(theta)
+    ca = math.cos(alpha)
+    sa = math.sin(alpha)
+    cb = math.cos(beta)
+    sb = math.sin(beta)
+    return (
+        ct * cb - st * sa * sb, -st * ca, ct * sb + st * sa * cb, a * ct,
+        st * cb + ct * sa * sb, ct * ca, st * sb - ct * sa * cb, a * st,
+        -ca * sb, sa, ca * cb, d,
+    )
+
+
+@njit(inline="always", cache=True)
+def _mul(t, m):  # pragma: no cover - compiled
+    """Product of two 3x4 affine matrices given as 12-tuples (row-major)."""
+    return (
+        t[0] * m[0] + t[1] * m[4] + t[2] * m[8],
+        t[0] * m[1] + t[1] * m[5] + t[2] * m[9],
+        t[0] * m[2] + t[1] * m[6] + t[2] * m[10],
+        t[0] * m[3] + t[1] * m[7] + t[2] * m[11] + t[3],
+        t[4] * m[0] + t[5] * m[4] + t[6] * m[8],
+        t[4] * m[1] + t[5] * m[5] + t[6] * m[9],
+        t[4] * m[2] + t[5] * m[6] + t[6] * m[10],
+        t[4] * m[3] + t[5] * m[7] + t[6] * m[11] + t[7],
+        t[8] * m[0] + t[9] * m[4] + t[10] * m[8],
+        t[8] * m[1] + t[9] * m[5] + t[10] * m[9],
+        t[8] * m[2] + t[9] * m[6] + t[10] * m[10],
+        t[8] * m[3] + t[9] * m[7] + t[10] * m[11] + t[11],
+    )
+
+
+@njit(inline="always", cache=True)
+def _affine(m):  # pragma: no cover - compiled
+    return (
+        m[0, 0], m[0, 1], m[0, 2], m[0, 3],
+        m[1, 0], m[1, 1], m[1, 2], m[1, 3],
+        m[2, 0], m[2, 1], m[2, 2], m[2, 3],
+    )
+
+
+@njit(parallel=True, cache=True)
+def fkine_kernel(q, params, revolute, base, tool, out):  # pragma: no cover - compiled
+    """out[b] = base A_1(q_b) ... A_n(q_b) tool, shape (B, 4, 4)."""
+    nb = out.shape[0]
+    n = revolute.shape[0]
+    nq = q.shape[0]
+    npar = params.shape[0]
+    b0 = _affine(base)
+    tl = _affine(tool)
+    for b in prange(nb):
+        qi = b if nq > 1 else b - b  # same integer type as b
+        pi = b if npar > 1 else b - b
+        t = b0
+        for j in range(n):
+            theta = params[pi, j, 0]
+            d = params[pi, j, 1]
+            if revolute[j]:
+                theta += q[qi, j]
+            else:
+                d += q[qi, j]
+            t = _mul(t, _link(theta, d, params[pi, j, 2], params[pi, j, 3], params[pi, j, 4]))
+        t = _mul(t, tl)
+        for r in range(3):
+            for c in range(4):
+                out[b, r, c] = t[4 * r + c]
+        out[b, 3, 0] = 0.0
+        out[b, 3, 1] = 0.0
+        out[b, 3, 2] = 0.0
+        out[b, 3, 3] = 1.0
+
+
+@njit(parallel=True, cache=True)
+def error_jacobian_kernel(q, params, revolute, base, tool, out):  # pragma: no cover - compiled
+    """out[b] = J_e(q_b), shape (B, 6, 5n): rows [dP; delta], columns link-major.
+
+    For link n, with frame n-1 at (R, p), x' the x axis after Rot(z, theta), and frame n at (R_n, p_n):
+    theta: delta = z_{n-1}, dP = z_{n-1} x (P - p_{n-1});  d: dP = z_{n-1};  a: dP = x';
+    alpha: delta = x', dP = x' x (P - p_n);  beta: delta = y_n, dP = y_n x (P - p_n).
+    (Thesis K1..K5, eqs 2.20-2.24, mapped to the base frame as in eqs 2.53-2.54 and 2.67-2.74.)
+    The first pass stores each rotation's axis and a point on it; the second, knowing the tool point P,
+    turns the point into the moment.
+    """
+    nb = out.shape[0]
+    n = revolute.shape[0]
+    nq = q.shape[0]
+    npar = params.shape[0]
+    b0 = _affine(base)
+    tl = _affine(tool)
+    for b in prange(nb):
+        qi = b if nq > 1 else b - b  # same integer type as b
+        pi = b if npar > 1 else b - b
+        t = b0
+        for j in range(n):
+            theta = params[pi, j, 0]
+            d = params[pi, j, 1]
+            if revolute[j]:
+                theta += q[qi, j]
+            else:
+                d += q[qi, j]
+            c0 = 5 * j
+            ct = math.cos(theta)
+            st = math.sin(theta)
+            # theta: axis z_{n-1} through p_{n-1}
+            out[b, 3, c0] = t[2]
+            out[b, 4, c0] = t[6]
+            out[b, 5, c0] = t[10]
+            out[b, 0, c0] = t[3]
+            out[b, 1, c0] = t[7]
+            out[b, 2, c0] = t[11]
+            # d: translation along z_{n-1}
+            out[b, 0, c0 + 1] = t[2]
+            out[b, 1, c0 + 1] = t[6]
+            out[b, 2, c0 + 1] = t[10]
+            out[b, 3, c0 + 1] = 0.0
+            out[b, 4, c0 + 1] = 0.0
+            out[b, 5, c0 + 1] = 0.0
+            # a: translation along x' = R [ct, st, 0]
+            xx = t[0] * ct + t[1] * st
+            xy = t[4] * ct + t[5] * st
+            xz = t[8] * ct + t[9] * st
+            out[b, 0, c0 + 2] = xx
+            out[b, 1, c0 + 2] = xy
+            out[b, 2, c0 + 2] = xz
+            out[b, 3, c0 + 2] = 0.0
+            out[b, 4, c0 + 2] = 0.0
+            out[b, 5, c0 + 2] = 0.0
+            t = _mul(t, _link(theta, d, params[pi, j, 2], params[pi, j, 3], params[pi, j, 4]))
+            # alpha: axis x' through p_n;  beta: axis y_n through p_n
+            out[b, 3, c0 + 3] = xx
+            out[b, 4, c0 + 3] = xy
+            out[b, 5, c0 + 3] = xz
+            out[b, 3, c0 + 4] = t[1]
+            out[b, 4, c0 + 4] = t[5]
+            out[b, 5, c0 + 4] = t[9]
+            for c in (c0 + 3, c0 + 4):
+                out[b, 0, c] = t[3]
+                out[b, 1, c] = t[7]
+                out[b, 2, c] = t[11]
+        t = _mul(t, tl)
+        px = t[3]
+        py = t[7]
+        pz = t[11]
+        for j in range(n):
+            for c in (5 * j, 5 * j + 3, 5 * j + 4):
+                rx = px - out[b, 0, c]
+                ry = py - out[b, 1, c]
+                rz = pz - out[b, 2, c]
+                ux = out[b, 3, c]
+                uy = out[b, 4, c]
+                uz = out[b, 5, c]
+                out[b, 0, c] = uy * rz - uz * ry
+                out[b, 1, c] = uz * rx - ux * rz
+                out[b, 2, c] = ux * ry - uy * rx
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) both kernels on a one-link chain."""
+    q = np.zeros((1, 1))
+    params = np.zeros((1, 1, 5))
+    rev = np.ones(1, dtype=np.bool_)
+    eye = np.eye(4)
+    fkine_kernel(q, params, rev, eye, eye, np.empty((1, 4, 4)))
+    error_jacobian_kernel(q, params, rev, eye, eye, np.empty((1, 6, 5)))

@@ -1,0 +1,152 @@
+"""The ``robacc`` command line: parse, call the library, print. Nothing is computed here.
+
+A user's mistake (an :class:`~robacc.exceptions.InputError`) is printed as one line on stderr and exits
+with status 2, without a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+import numpy as np
+
+from robacc.exceptions import InputError
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _user_errors(func: F) -> F:
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except InputError as exc:
+            click.echo(f"robacc: error: {exc}", err=True)
+            sys.exit(2)
+
+    return wrapper  # type: ignore[return-value]
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="robacc")
+def main() -> None:
+    """robacc: stochastic accuracy analysis of serial robot manipulators."""
+
+
+def resolve_robot(spec: str) -> Any:
+    """A built-in model name, or the path of a robot file."""
+    from robacc import models
+    from robacc.robotfile import load_robot
+
+    if spec in models.names():
+        return models.get(spec)
+    path = Path(spec)
+    if path.suffix.lower() == ".toml" or path.exists():
+        return load_robot(path)
+    raise InputError(
+        f"not a built-in model nor a robot file; built-in models are {', '.join(models.names())}",
+        key="ROBOT",
+        value=spec,
+    )
+
+
+@main.command("models")
+def models_cmd() -> None:
+    """List the built-in robot models."""
+    from robacc import models
+
+    for name in models.names():
+        robot = models.get(name)
+        kinds = "".join("R" if j == "revolute" else "P" for j in (lk.joint for lk in robot.links))
+        click.echo(f"{name:<12} {robot.n} joints ({kinds})  {robot.source.split(';')[0][:70]}")
+
+
+@main.command("show")
+@click.argument("robot")
+@click.option("--length-unit", type=click.Choice(["m", "mm"]), default="m", show_default=True)
+@click.option("--angle-unit", type=click.Choice(["deg", "rad"]), default="deg", show_default=True)
+@_user_errors
+def show_cmd(robot: str, length_unit: str, angle_unit: str) -> None:
+    """Show ROBOT's link table (a built-in model or a robot file), its units and its source."""
+    r = resolve_robot(robot)
+    click.echo(f"{r.name} ({r.n} joints)")
+    click.echo(r.table(length_unit, angle_unit))
+    for label, m in (("base", r.base), ("tool", r.tool)):
+        if not np.allclose(m, np.eye(4)):
+            scaled = m.copy()
+            scaled[:3, 3] *= 1000.0 if length_unit == "mm" else 1.0
+            click.echo(f"{label} [{length_unit}] =\n{np.array2string(scaled, precision=5, suppress_small=True)}")
+    if r.configurations:
+        click.echo("configurations:")
+        for key, q in r.configurations.items():
+            vals = [
+                v * (180 / np.pi if (lk.joint == "revolute" and angle_unit == "deg") else 1.0)
+                * (1000.0 if (lk.joint == "prismatic" and length_unit == "mm") else 1.0)
+                for v, lk in zip(q, r.links, strict=True)
+            ]
+            click.echo(f"  {key:<10} [{', '.join(f'{v:g}' for v in vals)}]")
+    if r.source:
+        click.echo(f"source: {r.source}")
+
+
+def parse_q(text: str, robot: Any, units: Any) -> np.ndarray:
+    """Joint values from ``"30,30,30"`` (file units) or a named configuration of the robot."""
+    if text in robot.configurations:
+        return np.array(robot.configurations[text])
+    try:
+        vals = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise InputError(
+            "must be numbers separated by commas, or a named configuration "
+            f"({', '.join(robot.configurations) or 'none defined'})",
+            key="--q",
+            value=text,
+        ) from None
+    if len(vals) != robot.n:
+        raise InputError(f"{robot.name} has {robot.n} joints, got {len(vals)} values", key="--q", value=text)
+    if not all(np.isfinite(vals)):
+        raise InputError("joint values must be finite", key="--q", value=text)
+    kinds = ["angle" if lk.joint == "revolute" else "length" for lk in robot.links]
+    return np.array([units.to_si(v, k) for v, k in zip(vals, kinds, strict=True)])
+
+
+@main.command("pose-error")
+@click.argument("robot")
+@click.option("--q", "q_text", required=True, help="joint values, e.g. 30,30,30 (errors file units), or a configuration name")
+@click.option("--errors", "errors_file", required=True, type=click.Path(dir_okay=False), help="TOML file of fixed parameter errors")
+@_user_errors
+def pose_error_cmd(robot: str, q_text: str, errors_file: str) -> None:
+    """First-order and exact pose errors for fixed parameter errors (thesis program B.1)."""
+    from robacc.fixed_errors import load_fixed_errors
+    from robacc.kinematics import COMPONENTS, pose_error
+    from robacc.units import Units
+
+    r = resolve_robot(robot)
+    errors, units = load_fixed_errors(errors_file, r)
+    q = parse_q(q_text, r, units)
+    res = pose_error(r, q, errors)
+    click.echo(f"{r.name} at q = {q_text}  (errors from {errors_file})")
+    click.echo(f"{'component':<10} {'unit':<5} {'first-order':>14} {'nonlinear':>14} {'difference':>12}")
+    for i, c in enumerate(COMPONENTS):
+        kind = Units.kind_of_component(c)
+        lin, non = units.from_si(res.linear[i], kind), units.from_si(res.nonlinear[i], kind)
+        click.echo(f"{c:<10} {units.of_component(c):<5} {lin:>14.6g} {non:>14.6g} {non - lin:>12.3g}")
+
+
+@main.command("demo")
+@click.option("--out", "out_dir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
+@_user_errors
+def demo_cmd(out_dir: str) -> None:
+    """Run robacc's main job on a built-in example and write its figures to OUT."""
+    from robacc.demo import run_demo
+
+    run_demo(Path(out_dir), echo=click.echo)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

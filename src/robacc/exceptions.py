@@ -1,0 +1,72 @@
+"""The one exception type for a user's mistakes.
+
+Every reader (robot files, study files, CLI arguments) raises :class:`InputError` with the file, the key
+and the offending value, so that the command line can print one clear line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+__all__ = ["InputError"]
+
+
+class InputError(ValueError):
+    """A mistake in something the user supplied: a file, a key, a value.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong, in the user's terms.
+    file : str or Path, optional
+        The file that holds the mistake.
+    key : str, optional
+        The dotted key inside it, e.g. ``robot.link[2].alpha``.
+    value : object, optional
+        The offending value, shown with ``repr``.
+
+    Examples
+    --------
+    >>> str(InputError("must be positive", file="s.toml", key="errors.d.sigma", value=-1))
+    's.toml: errors.d.sigma = -1: must be positive'
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        file: str | Path | None = None,
+        key: str | None = None,
+        value: Any = None,
+        has_value: bool | None = None,
+    ) -> None:
+        self.message = message
+        self.file = None if file is None else str(file)
+        self.key = key
+        self.value = value
+        self.has_value = (value is not None) if has_value is None else has_value
+        super().__init__(self._format())
+
+    def _format(self) -> str:
+        where = []
+        if self.file:
+            where.append(self.file)
+        if self.key:
+            where.append(f"{self.key} = {_short_repr(self.value)}" if self.has_value else self.key)
+        elif self.has_value:
+            where.append(_short_repr(self.value))
+        return ": ".join([*where, self.message])
+
+    def with_file(self, file: str | Path) -> InputError:
+        """The same mistake, located in ``file`` (used when a reader learns the file late)."""
+        if self.file:
+            return self
+        return InputError(
+            self.message, file=file, key=self.key, value=self.value, has_value=self.has_value
+        )
+
+
+def _short_repr(value: Any, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."

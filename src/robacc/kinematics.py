@@ -1,0 +1,543 @@
+"""The five-parameter kinematic model (thesis Appendix A) and the linear error model (chapter 2).
+
+Each link n has five parameters (theta_n, d_n, a_n, alpha_n, beta_n) and the transform
+
+    A_n = Rot(z, theta_n) Trans(z, d_n) Trans(x, a_n) Rot(x, alpha_n) Rot(y, beta_n)      (eq A.3)
+
+A revolute joint adds its variable q_n to theta_n, a prismatic one to d_n; the end-effector pose is
+T = base A_1 ... A_N tool. The extra rotation beta (Hayati; Veitschegger & Wu) keeps the model
+proportional when consecutive joint axes are parallel; with beta = 0 this is the standard DH link.
+
+The error Jacobian J_e(q), shape (6, 5N), maps small parameter errors e to the first-order pose error
+[dP; delta] = J_e e, in the base frame: delta the differential rotation and dP = delta x P + d the
+differential translation of the tool point P (eq 2.58). Columns are link-major
+[theta_1, d_1, a_1, alpha_1, beta_1, theta_2, ...] (eqs 2.60-2.74).
+
+Inside this module everything is SI (metres) and radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robacc import _kernels
+from robacc.exceptions import InputError
+
+__all__ = [
+    "COMPONENTS",
+    "PARAMETERS",
+    "Link",
+    "PoseError",
+    "Robot",
+    "fkine_numpy",
+    "error_jacobian_numpy",
+    "links_from_mdh",
+    "pose_error",
+    "transform_from_xyz_rpy",
+]
+
+#: The five link parameters, in column order within a link.
+PARAMETERS: tuple[str, ...] = ("theta", "d", "a", "alpha", "beta")
+#: The six end-effector error components, in row order of the error Jacobian.
+COMPONENTS: tuple[str, ...] = ("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ")
+#: Which parameters are lengths (the others are angles).
+LENGTH_PARAMETERS = frozenset({"d", "a"})
+
+JointType = Literal["revolute", "prismatic"]
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link in the five-parameter form, SI units and radians.
+
+    Parameters
+    ----------
+    joint : {"revolute", "prismatic"}
+        A revolute joint adds q to ``theta``, a prismatic one adds q to ``d``.
+    theta, alpha, beta : float
+        Nominal angles, rad.
+    d, a : float
+        Nominal offsets, m.
+    limits : (float, float), optional
+        Joint range (rad for revolute, m for prismatic).
+
+    Examples
+    --------
+    >>> Link(a=0.4318).a
+    0.4318
+    """
+
+    joint: JointType = "revolute"
+    theta: float = 0.0
+    d: float = 0.0
+    a: float = 0.0
+    alpha: float = 0.0
+    beta: float = 0.0
+    limits: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.joint not in ("revolute", "prismatic"):
+            raise InputError(
+                "joint must be 'revolute' or 'prismatic'", key="joint", value=self.joint
+            )
+        for name in PARAMETERS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise InputError("must be a number", key=name, value=value)
+            if not math.isfinite(value):
+                raise InputError("must be finite", key=name, value=value)
+            object.__setattr__(self, name, float(value))
+        if self.limits is not None:
+            try:
+                lo, hi = (float(v) for v in self.limits)
+            except (TypeError, ValueError):
+                raise InputError(
+                    "limits must be two numbers [lo, hi]", key="limits", value=self.limits
+                ) from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InputError(
+                    "limits must be finite with lo < hi", key="limits", value=self.limits
+                )
+            object.__setattr__(self, "limits", (lo, hi))
+
+    @property
+    def params(self) -> tuple[float, float, float, float, float]:
+        """(theta, d, a, alpha, beta)."""
+        return (self.theta, self.d, self.a, self.alpha, self.beta)
+
+
+def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> FloatArray:
+    arr = np.array(a, dtype=np.float64)
+    if shape is not None and arr.shape != shape:
+        raise InputError(f"must have shape {shape}", value=arr.shape)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """An immutable serial arm: links base to tip, with base and tool transforms.
+
+    Build one with :meth:`Robot.from_links`, :func:`robacc.load_robot` or :func:`robacc.models.get`.
+
+    Attributes
+    ----------
+    links : tuple of Link
+    base, tool : array, shape (4, 4)
+    name, source : str
+        A name and where the numbers come from.
+    configurations : mapping of str to array, shape (n,)
+        Named configurations from the source (``zero``, ``ready``, ...), rad / m.
+    """
+
+    links: tuple[Link, ...]
+    base: FloatArray
+    tool: FloatArray
+    name: str = "robot"
+    source: str = ""
+    configurations: Mapping[str, FloatArray] = field(default_factory=dict)
+
+    @classmethod
+    def from_links(
+        cls,
+        links: Iterable[Link],
+        base: ArrayLike | None = None,
+        tool: ArrayLike | None = None,
+        *,
+        name: str = "robot",
+        source: str = "",
+        configurations: Mapping[str, ArrayLike] | None = None,
+    ) -> Robot:
+        """A robot from its links (base to tip) and optional 4x4 base and tool transforms.
+
+        Examples
+        --------
+        >>> arm = Robot.from_links([Link(a=1.0), Link(a=1.0)])
+        >>> arm.fkine([0.0, np.pi / 2])[:3, 3].round(12)
+        array([1., 1., 0.])
+        """
+        links = tuple(links)
+        if not links:
+            raise InputError("a robot needs at least one link", key="robot.link")
+        for link in links:
+            if not isinstance(link, Link):
+                raise InputError("links must be robacc.Link objects", value=link)
+        configs = {}
+        for key, q in (configurations or {}).items():
+            arr = _frozen(q)
+            if arr.shape != (len(links),):
+                raise InputError(
+                    f"configuration needs {len(links)} joint values", key=key, value=arr.tolist()
+                )
+            configs[key] = arr
+        return cls(
+            links=links,
+            base=_frozen(np.eye(4) if base is None else base, (4, 4)),
+            tool=_frozen(np.eye(4) if tool is None else tool, (4, 4)),
+            name=name,
+            source=source,
+            configurations=MappingProxyType(configs),
+        )
+
+    # --- shape of the model -------------------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of joints (= links)."""
+        return len(self.links)
+
+    @property
+    def params(self) -> FloatArray:
+        """Nominal link-parameter table, shape (n, 5): [theta, d, a, alpha, beta] per link."""
+        return np.array([link.params for link in self.links], dtype=np.float64)
+
+    @property
+    def revolute(self) -> NDArray[np.bool_]:
+        """shape (n,): True where the joint is revolute."""
+        return np.array([link.joint == "revolute" for link in self.links], dtype=np.bool_)
+
+    @property
+    def limits(self) -> FloatArray:
+        """Joint ranges, shape (n, 2); (-pi, pi) for a revolute joint without limits, and
+        (-inf, inf) for a prismatic one."""
+        out = np.empty((self.n, 2))
+        for i, link in enumerate(self.links):
+            if link.limits is not None:
+                out[i] = link.limits
+            else:
+                out[i] = (-np.pi, np.pi) if link.joint == "revolute" else (-np.inf, np.inf)
+        return out
+
+    def parameter_names(self) -> list[str]:
+        """Column names of the error Jacobian: ``theta1, d1, a1, alpha1, beta1, theta2, ...``."""
+        return [f"{p}{i + 1}" for i in range(self.n) for p in PARAMETERS]
+
+    # --- kinematics ---------------------------------------------------------------------------
+    def _batch(
+        self, q: ArrayLike, params: ArrayLike | None
+    ) -> tuple[tuple[int, ...], FloatArray, FloatArray]:
+        qa = np.asarray(q, dtype=np.float64)
+        if qa.ndim == 0 or qa.shape[-1] != self.n:
+            raise InputError(
+                f"{self.name} has {self.n} joints; q needs shape (..., {self.n})",
+                key="q",
+                value=qa.shape,
+            )
+        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
+        if pa.ndim < 2 or pa.shape[-2:] != (self.n, 5):
+            raise InputError(
+                f"link parameters need shape (..., {self.n}, 5)", key="params", value=pa.shape
+            )
+        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
+        size = math.prod(batch)
+
+        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
+                return np.ascontiguousarray(a.reshape((1, *tail)))
+            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
+
+        return batch, flat(qa, (self.n,)), flat(pa, (self.n, 5))
+
+    def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Pose of the tool frame, T = base A_1 ... A_N tool (thesis eqs A.3, 2.28).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint values, rad (revolute) or m (prismatic).
+        params : array_like, shape (..., n, 5), optional
+            Link-parameter tables [theta, d, a, alpha, beta] to use instead of the nominal one, e.g.
+            nominal + sampled errors for Monte Carlo. Broadcasts against q.
+
+        Returns
+        -------
+        array, shape (..., 4, 4)
+
+        Examples
+        --------
+        >>> arm = Robot.from_links([Link(a=1.0)])
+        >>> arm.fkine([[0.0], [np.pi / 2]])[:, :2, 3].round(12)
+        array([[1., 0.],
+               [0., 1.]])
+        """
+        batch, qf, pf = self._batch(q, params)
+        out = np.empty((qf.shape[0] if pf.shape[0] == 1 else pf.shape[0], 4, 4))
+        if out.shape[0] != math.prod(batch):
+            out = np.empty((math.prod(batch), 4, 4))
+        _kernels.fkine_kernel(qf, pf, self.revolute, self.base, self.tool, out)
+        return out.reshape((*batch, 4, 4))
+
+    def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """The error Jacobian J_e(q) of thesis eqs 2.60-2.74, computed analytically.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+        params : array_like, shape (..., n, 5), optional
+            Link tables to linearize about (default: nominal).
+
+        Returns
+        -------
+        array, shape (..., 6, 5n)
+            Rows [dX, dY, dZ, deltaX, deltaY, deltaZ] in the base frame (m per unit, rad per unit);
+            columns link-major [theta_1, d_1, a_1, alpha_1, beta_1, theta_2, ...].
+
+        Examples
+        --------
+        The thesis' 1-DOF arm (eq 4.14): dY = a1 cos(q1) dtheta1 + sin(q1) da1.
+
+        >>> arm = Robot.from_links([Link(a=1.0)])
+        >>> arm.error_jacobian([0.0])[1, [0, 2]].round(12)
+        array([1., 0.])
+        """
+        batch, qf, pf = self._batch(q, params)
+        out = np.empty((math.prod(batch), 6, 5 * self.n))
+        _kernels.error_jacobian_kernel(qf, pf, self.revolute, self.base, self.tool, out)
+        return out.reshape((*batch, 6, 5 * self.n))
+
+    def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
+        """The link table as text, in the given units."""
+        ls = 1000.0 if length_unit == "mm" else 1.0
+        an = 180.0 / np.pi if angle_unit == "deg" else 1.0
+        head = (
+            f"{'link':>4} {'joint':<9} {'theta':>10} {'d':>10} {'a':>10} {'alpha':>10} "
+            f"{'beta':>10}  limits"
+        )
+        units = (
+            f"{'':>4} {'':<9} {f'[{angle_unit}]':>10} {f'[{length_unit}]':>10} "
+            f"{f'[{length_unit}]':>10} {f'[{angle_unit}]':>10} {f'[{angle_unit}]':>10}"
+        )
+        rows = [head, units]
+        for i, link in enumerate(self.links, 1):
+            qs = an if link.joint == "revolute" else ls
+            lim = "-" if link.limits is None else f"[{link.limits[0] * qs:g}, {link.limits[1] * qs:g}]"
+            rows.append(
+                f"{i:>4} {link.joint:<9} {link.theta * an:>10.5g} {link.d * ls:>10.5g} "
+                f"{link.a * ls:>10.5g} {link.alpha * an:>10.5g} {link.beta * an:>10.5g}  {lim}"
+            )
+        return "\n".join(rows)
+
+    def __str__(self) -> str:
+        text = f"{self.name} ({self.n} joints)\n{self.table()}"
+        if not np.allclose(self.base, np.eye(4)):
+            text += f"\nbase =\n{np.array2string(self.base, precision=5, suppress_small=True)}"
+        if not np.allclose(self.tool, np.eye(4)):
+            text += f"\ntool =\n{np.array2string(self.tool, precision=5, suppress_small=True)}"
+        if self.source:
+            text += f"\nsource: {self.source}"
+        return text
+
+
+# --- plain numpy implementations: the reference the kernels are tested against, and the baseline
+#     the benchmarks measure them against -----------------------------------------------------------
+def _link_matrices(params: FloatArray) -> FloatArray:
+    """A_n for a stack of parameter rows, shape (..., 5) -> (..., 4, 4) (eq A.3)."""
+    theta, d, a, alpha, beta = np.moveaxis(params, -1, 0)
+    ct, st = np.cos(theta), np.sin(theta)
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    cb, sb = np.cos(beta), np.sin(beta)
+    out = np.zeros((*params.shape[:-1], 4, 4))
+    out[..., 0, 0] = ct * cb - st * sa * sb
+    out[..., 0, 1] = -st * ca
+    out[..., 0, 2] = ct * sb + st * sa * cb
+    out[..., 0, 3] = a * ct
+    out[..., 1, 0] = st * cb + ct * sa * sb
+    out[..., 1, 1] = ct * ca
+    out[..., 1, 2] = st * sb - ct * sa * cb
+    out[..., 1, 3] = a * st
+    out[..., 2, 0] = -ca * sb
+    out[..., 2, 1] = sa
+    out[..., 2, 2] = ca * cb
+    out[..., 2, 3] = d
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _joint_params(robot: Robot, q: ArrayLike, params: ArrayLike | None) -> FloatArray:
+    qa = np.asarray(q, dtype=np.float64)
+    pa = robot.params if params is None else np.asarray(params, dtype=np.float64)
+    batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
+    full = np.array(np.broadcast_to(pa, (*batch, robot.n, 5)))
+    rev = robot.revolute
+    full[..., rev, 0] += np.broadcast_to(qa, (*batch, robot.n))[..., rev]
+    full[..., ~rev, 1] += np.broadcast_to(qa, (*batch, robot.n))[..., ~rev]
+    return full
+
+
+def _frames_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+    """Frames T_0 = base, T_1, ..., T_N (without the tool), shape (..., N + 1, 4, 4)."""
+    links = _link_matrices(_joint_params(robot, q, params))
+    frames = [np.broadcast_to(robot.base, (*links.shape[:-3], 4, 4))]
+    for i in range(robot.n):
+        frames.append(frames[-1] @ links[..., i, :, :])
+    return np.stack(frames, axis=-3)
+
+
+def fkine_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+    """:meth:`Robot.fkine` in plain batched numpy (reference and benchmark baseline)."""
+    return _frames_numpy(robot, q, params)[..., -1, :, :] @ robot.tool
+
+
+def error_jacobian_numpy(
+    robot: Robot, q: ArrayLike, params: ArrayLike | None = None
+) -> FloatArray:
+    """:meth:`Robot.error_jacobian` in plain batched numpy, written from the thesis' vectors.
+
+    K1 = [0, 0, 1], K2 = [cos th, sin th, 0], K5 = [-sin th cos al, cos th cos al, sin al] (eqs 2.20,
+    2.21, 2.24) are the directions of the theta/d, a/alpha and beta perturbations in frame n-1; K3 and
+    K4 (eqs 2.22-2.23) are the moments about frame n-1's origin of the alpha and beta rotations, whose
+    axes pass through the origin of frame n. Mapped to the base frame: R_{n-1} K (eqs 2.67-2.69) and
+    dP = delta x P + d (eqs 2.58, 2.70-2.74).
+    """
+    jp = _joint_params(robot, q, params)
+    frames = _frames_numpy(robot, q, params)
+    rot, pos = frames[..., :-1, :3, :3], frames[..., :-1, :3, 3]  # frame n-1 for each link n
+    tip = (frames[..., -1, :, :] @ robot.tool)[..., None, :3, 3]
+    th, d, a, al = jp[..., 0], jp[..., 1], jp[..., 2], jp[..., 3]
+    zero, one = np.zeros_like(th), np.ones_like(th)
+    k1 = np.stack([zero, zero, one], -1)
+    k2 = np.stack([np.cos(th), np.sin(th), zero], -1)
+    k3 = np.stack([-d * np.sin(th), d * np.cos(th), zero], -1)
+    k4 = np.stack(
+        [
+            a * np.sin(th) * np.sin(al) - d * np.cos(th) * np.cos(al),
+            -a * np.cos(th) * np.sin(al) - d * np.sin(th) * np.cos(al),
+            a * np.cos(al),
+        ],
+        -1,
+    )
+    k5 = np.stack([-np.sin(th) * np.cos(al), np.cos(th) * np.cos(al), np.sin(al)], -1)
+
+    def base(k: FloatArray) -> FloatArray:
+        return np.einsum("...ij,...j->...i", rot, k)
+
+    r_th, r_al, r_be = base(k1), base(k2), base(k5)
+    p_th = np.cross(r_th, tip) + np.cross(pos, r_th)  # eq 2.70
+    p_d = base(k1)  # eq 2.73
+    p_a = base(k2)  # eq 2.74
+    p_al = np.cross(r_al, tip) + np.cross(pos, r_al) + base(k3)  # eq 2.71
+    p_be = np.cross(r_be, tip) + np.cross(pos, r_be) + base(k4)  # eq 2.72
+    z = np.zeros_like(r_th)
+    cols = [
+        np.concatenate(pair, -1)
+        for pair in ((p_th, r_th), (p_d, z), (p_a, z), (p_al, r_al), (p_be, r_be))
+    ]
+    jac = np.stack(cols, -1)  # (..., n, 6, 5)
+    return np.moveaxis(jac, -3, -2).reshape((*jac.shape[:-3], 6, 5 * robot.n))
+
+
+# --- helpers ----------------------------------------------------------------------------------
+def transform_from_xyz_rpy(xyz: ArrayLike = (0, 0, 0), rpy: ArrayLike = (0, 0, 0)) -> FloatArray:
+    """4x4 transform Trans(xyz) Rot(z, yaw) Rot(y, pitch) Rot(x, roll), as in URDF. m, rad.
+
+    Examples
+    --------
+    >>> transform_from_xyz_rpy([1, 2, 3])[:3, 3]
+    array([1., 2., 3.])
+    """
+    roll, pitch, yaw = (float(v) for v in np.asarray(rpy, dtype=float))
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
+        math.sin(yaw),
+    )
+    out = np.eye(4)
+    out[:3, :3] = [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+    out[:3, 3] = np.asarray(xyz, dtype=float)
+    return out
+
+
+def links_from_mdh(
+    rows: Sequence[Mapping[str, float | str]],
+) -> tuple[list[Link], FloatArray]:
+    """Convert a modified (Craig) DH table exactly into this link form.
+
+    Craig's link i is Rot(x, alpha_{i-1}) Trans(x, a_{i-1}) Rot(z, theta_i) Trans(z, d_i). Since
+    Rot(x) and Trans(x) commute, the chain regroups into
+    [Rot(x, alpha_0) Trans(x, a_0)] prod_i [Rot(z, theta_i) Trans(z, d_i) Trans(x, a_i) Rot(x, alpha_i)],
+    so link i here takes theta_i, d_i from row i and a, alpha from row i + 1 (zero for the last), and
+    the first row's a_0, alpha_0 become the base transform. Note that the errors of a and alpha are
+    then attached to the link before the one Craig's table lists them with.
+
+    Parameters
+    ----------
+    rows : sequence of mappings with keys ``a``, ``alpha``, ``d``, ``theta`` (m, rad) and optional
+        ``joint`` and ``limits``.
+
+    Returns
+    -------
+    links : list of Link
+    base : array, shape (4, 4)
+    """
+    links = []
+    for i, row in enumerate(rows):
+        nxt = rows[i + 1] if i + 1 < len(rows) else {"a": 0.0, "alpha": 0.0}
+        lim = row.get("limits")
+        links.append(
+            Link(
+                joint=str(row.get("joint", "revolute")),  # type: ignore[arg-type]
+                theta=float(row.get("theta", 0.0)),
+                d=float(row.get("d", 0.0)),
+                a=float(nxt.get("a", 0.0)),
+                alpha=float(nxt.get("alpha", 0.0)),
+                limits=None if lim is None else tuple(lim),  # type: ignore[arg-type]
+            )
+        )
+    a0, al0 = float(rows[0].get("a", 0.0)), float(rows[0].get("alpha", 0.0))
+    base = np.eye(4)
+    base[:3, :3] = [[1, 0, 0], [0, math.cos(al0), -math.sin(al0)], [0, math.sin(al0), math.cos(al0)]]
+    base[0, 3] = a0
+    return links, base
+
+
+@dataclass(frozen=True)
+class PoseError:
+    """First-order and exact pose errors for one set of parameter errors (thesis program B.1).
+
+    Attributes
+    ----------
+    linear, nonlinear : array, shape (6,)
+        [dX, dY, dZ, deltaX, deltaY, deltaZ], m and rad. ``linear`` is J_e e; ``nonlinear`` is the
+        position difference of the exact poses and the rotation vector of R_actual R_nominal^T.
+    """
+
+    linear: FloatArray
+    nonlinear: FloatArray
+
+
+def pose_error(robot: Robot, q: ArrayLike, errors: ArrayLike) -> PoseError:
+    """Pose error of ``robot`` at ``q`` for fixed link-parameter errors (thesis Appendix B.1).
+
+    Parameters
+    ----------
+    q : array_like, shape (n,)
+    errors : array_like, shape (n, 5) or (5n,)
+        Parameter errors [dtheta, dd, da, dalpha, dbeta] per link, m and rad.
+
+    Examples
+    --------
+    >>> arm = Robot.from_links([Link(a=1.0)])
+    >>> e = pose_error(arm, [0.0], [1e-6, 0, 0, 0, 0])
+    >>> bool(np.allclose(e.linear, e.nonlinear, atol=1e-12))
+    True
+    """
+    from scipy.spatial.transform import Rotation
+
+    e = np.asarray(errors, dtype=np.float64).reshape(robot.n, 5)
+    qa = np.asarray(q, dtype=np.float64)
+    linear = robot.error_jacobian(qa) @ e.reshape(-1)
+    t0 = robot.fkine(qa)
+    t1 = robot.fkine(qa, robot.params + e)
+    rotvec = Rotation.from_matrix(t1[:3, :3] @ t0[:3, :3].T).as_rotvec()
+    nonlinear = np.concatenate([t1[:3, 3] - t0[:3, 3], rotvec])
+    return PoseError(linear=linear, nonlinear=nonlinear)

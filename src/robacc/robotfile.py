@@ -1,0 +1,156 @@
+"""Reading robots from TOML: robot files, built-in models and the ``[robot]`` table of a study.
+
+The format is the ``[robot]`` table of ``shared/spec/study-format.md`` (one ``[[robot.link]]`` per link,
+base to tip, optional ``[robot.base]`` / ``[robot.tool]`` with ``xyz`` and ``rpy``), plus these
+extensions: an optional top-level ``[units]`` table (a robot file without one takes the units of the
+study that names it, else m and deg); ``name`` and ``source``; ``[robot.configurations]`` with named
+joint vectors; and ``convention = "mdh"`` for a table in Craig's modified DH form (each row's ``a`` and
+``alpha`` are Craig's a_{i-1}, alpha_{i-1}), converted exactly by :func:`robacc.kinematics.links_from_mdh`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robacc._tables import Table, read_toml
+from robacc.exceptions import InputError
+from robacc.kinematics import PARAMETERS, Link, Robot, links_from_mdh, transform_from_xyz_rpy
+from robacc.units import Units
+
+__all__ = ["load_robot", "robot_from_table"]
+
+_MAX_DEPTH = 8
+
+
+def load_robot(path: str | Path, *, units: Units | None = None) -> Robot:
+    """Read a robot file (TOML).
+
+    Parameters
+    ----------
+    path : str or Path
+    units : Units, optional
+        Units to assume when the file has no ``[units]`` table (default m, deg).
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> load_robot(files("robacc.models") / "puma560.toml").n
+    6
+    """
+    return _load(Path(path), units, depth=0)
+
+
+def _load(path: Path, units: Units | None, depth: int) -> Robot:
+    if depth > _MAX_DEPTH:
+        raise InputError("robot files refer to each other in a loop", file=path)
+    top = Table(read_toml(path), path)
+    file_units = units_from(top) if "units" in top else (units or Units())
+    robot = robot_from_table(top.table("robot"), file_units, base_dir=path.parent, depth=depth)
+    top.done()
+    return robot
+
+
+def units_from(top: Table) -> Units:
+    """The ``[units]`` table of a file (defaults m, deg)."""
+    if "units" not in top:
+        return Units()
+    tab = top.table("units")
+    length = tab.string("length", "m", choices=("m", "mm"))
+    angle = tab.string("angle", "deg", choices=("deg", "rad"))
+    tab.done()
+    return Units(length, angle)
+
+
+def robot_from_table(
+    tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0
+) -> Robot:
+    """A robot from a ``[robot]`` table: ``model = NAME``, ``file = PATH``, or inline links."""
+    given = [k for k in ("model", "file", "link") if k in tab]
+    if len(given) != 1:
+        raise InputError(
+            "give exactly one of model, file or [[robot.link]]"
+            + (f" (found {', '.join(given)})" if given else ""),
+            file=tab.file,
+            key=tab.key or "robot",
+        )
+    if "model" in tab:
+        from robacc import models
+
+        name = tab.string("model")
+        tab.done()
+        try:
+            return models.get(name)
+        except KeyError:
+            raise tab.error(
+                "model", f"unknown model; built-in models are {', '.join(models.names())}"
+            ) from None
+    if "file" in tab:
+        rel = tab.string("file")
+        tab.done()
+        path = Path(rel) if base_dir is None else base_dir / rel
+        if not path.is_file():
+            raise tab.error("file", f"no robot file at {path}")
+        return _load(path, units, depth + 1)
+    return _inline(tab, units)
+
+
+def _inline(tab: Table, units: Units) -> Robot:
+    name = tab.string("name", "robot")
+    source = tab.string("source", "")
+    convention = tab.string("convention", "dh5", choices=("dh5", "mdh"))
+    rows = tab.tables("link")
+    if not rows:
+        raise tab.error("link", "a robot needs at least one [[robot.link]]")
+    joints: list[str] = []
+    tables: list[dict[str, Any]] = []
+    for row in rows:
+        joint = row.string("joint", "revolute", choices=("revolute", "prismatic"))
+        names = PARAMETERS if convention == "dh5" else ("theta", "d", "a", "alpha")
+        values: dict[str, Any] = {}
+        for p in names:
+            raw = row.number(p, 0.0) if p == "beta" else row.number(p)  # beta is optional
+            values[p] = units.to_si(raw, Units.kind_of_parameter(p))
+        if "limits" in row:
+            lo, hi = row.numbers("limits", length=2)
+            kind = "angle" if joint == "revolute" else "length"
+            if not lo < hi:
+                raise row.error("limits", "must be [lo, hi] with lo < hi")
+            values["limits"] = (units.to_si(lo, kind), units.to_si(hi, kind))
+        row.done()
+        joints.append(joint)
+        values["joint"] = joint
+        tables.append(values)
+    base = _placement(tab, "base", units)
+    tool = _placement(tab, "tool", units)
+    if convention == "mdh":
+        links, mdh_base = links_from_mdh(tables)
+        base = base @ mdh_base
+    else:
+        links = [Link(**values) for values in tables]
+    configs: dict[str, np.ndarray] = {}
+    if "configurations" in tab:
+        ctab = tab.table("configurations")
+        for key in list(ctab.keys()):
+            vals = ctab.numbers(key, length=len(links))
+            configs[key] = np.array(
+                [units.to_si(v, "angle" if j == "revolute" else "length") for v, j in zip(vals, joints, strict=True)]
+            )
+        ctab.done()
+    tab.done()
+    return Robot.from_links(
+        links, base=base, tool=tool, name=name, source=source, configurations=configs
+    )
+
+
+def _placement(tab: Table, key: str, units: Units) -> np.ndarray:
+    if key not in tab:
+        tab.raw(key, None)
+        return np.eye(4)
+    sub = tab.table(key)
+    xyz = [units.to_si(v, "length") for v in sub.numbers("xyz", [0.0, 0.0, 0.0], length=3)]
+    rpy = [units.to_si(v, "angle") for v in sub.numbers("rpy", [0.0, 0.0, 0.0], length=3)]
+    sub.done()
+    return transform_from_xyz_rpy(xyz, rpy)
