@@ -28,11 +28,13 @@ def _link(theta, d, a, alpha, beta):  # pragma: no cover - compiled
     sa = math.sin(alpha)
     cb = math.cos(beta)
     sb = math.sin(beta)
+    # fmt: off
     return (
         ct * cb - st * sa * sb, -st * ca, ct * sb + st * sa * cb, a * ct,
         st * cb + ct * sa * sb, ct * ca, st * sb - ct * sa * cb, a * st,
         -ca * sb, sa, ca * cb, d,
     )
+    # fmt: on
 
 
 @njit(inline="always", cache=True)
@@ -56,11 +58,13 @@ def _mul(t, m):  # pragma: no cover - compiled
 
 @njit(inline="always", cache=True)
 def _affine(m):  # pragma: no cover - compiled
+    # fmt: off
     return (
         m[0, 0], m[0, 1], m[0, 2], m[0, 3],
         m[1, 0], m[1, 1], m[1, 2], m[1, 3],
         m[2, 0], m[2, 1], m[2, 2], m[2, 3],
     )
+    # fmt: on
 
 
 @njit(parallel=True, cache=True)

@@ -80,12 +80,15 @@ def show_cmd(robot: str, length_unit: str, angle_unit: str) -> None:
         if not np.allclose(m, np.eye(4)):
             scaled = m.copy()
             scaled[:3, 3] *= 1000.0 if length_unit == "mm" else 1.0
-            click.echo(f"{label} [{length_unit}] =\n{np.array2string(scaled, precision=5, suppress_small=True)}")
+            click.echo(
+                f"{label} [{length_unit}] =\n{np.array2string(scaled, precision=5, suppress_small=True)}"
+            )
     if r.configurations:
         click.echo("configurations:")
         for key, q in r.configurations.items():
             vals = [
-                v * (180 / np.pi if (lk.joint == "revolute" and angle_unit == "deg") else 1.0)
+                v
+                * (180 / np.pi if (lk.joint == "revolute" and angle_unit == "deg") else 1.0)
                 * (1000.0 if (lk.joint == "prismatic" and length_unit == "mm") else 1.0)
                 for v, lk in zip(q, r.links, strict=True)
             ]
@@ -117,8 +120,19 @@ def parse_q(text: str, robot: Any, units: Any) -> np.ndarray:
 
 @main.command("pose-error")
 @click.argument("robot")
-@click.option("--q", "q_text", required=True, help="joint values, e.g. 30,30,30 (errors file units), or a configuration name")
-@click.option("--errors", "errors_file", required=True, type=click.Path(dir_okay=False), help="TOML file of fixed parameter errors")
+@click.option(
+    "--q",
+    "q_text",
+    required=True,
+    help="joint values, e.g. 30,30,30 (errors file units), or a configuration name",
+)
+@click.option(
+    "--errors",
+    "errors_file",
+    required=True,
+    type=click.Path(dir_okay=False),
+    help="TOML file of fixed parameter errors",
+)
 @_user_errors
 def pose_error_cmd(robot: str, q_text: str, errors_file: str) -> None:
     """First-order and exact pose errors for fixed parameter errors (thesis program B.1)."""

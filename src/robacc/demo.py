@@ -34,10 +34,17 @@ def run_demo(out: Path, echo: Callable[[str], None] = print) -> dict[str, Path]:
 
     scales = np.logspace(-3, 2, 21)
     gap = np.array(
-        [np.abs(pose_error(robot, q, k * errors).nonlinear - pose_error(robot, q, k * errors).linear)[:3].max() for k in scales]
+        [
+            np.abs(pose_error(robot, q, k * errors).nonlinear - pose_error(robot, q, k * errors).linear)[
+                :3
+            ].max()
+            for k in scales
+        ]
     )
     slope = np.polyfit(np.log(scales[:-5]), np.log(gap[:-5]), 1)[0]
-    echo(f"\nLinearization error grows as (error size)^{slope:.2f} (the first-order model is exact to O(e^2)).")
+    echo(
+        f"\nLinearization error grows as (error size)^{slope:.2f} (the first-order model is exact to O(e^2))."
+    )
 
     import matplotlib
 

@@ -62,9 +62,7 @@ class InputError(ValueError):
         """The same mistake, located in ``file`` (used when a reader learns the file late)."""
         if self.file:
             return self
-        return InputError(
-            self.message, file=file, key=self.key, value=self.value, has_value=self.has_value
-        )
+        return InputError(self.message, file=file, key=self.key, value=self.value, has_value=self.has_value)
 
 
 def _short_repr(value: Any, limit: int = 60) -> str:

@@ -36,8 +36,8 @@ __all__ = [
     "Link",
     "PoseError",
     "Robot",
-    "fkine_numpy",
     "error_jacobian_numpy",
+    "fkine_numpy",
     "links_from_mdh",
     "pose_error",
     "transform_from_xyz_rpy",
@@ -85,9 +85,7 @@ class Link:
 
     def __post_init__(self) -> None:
         if self.joint not in ("revolute", "prismatic"):
-            raise InputError(
-                "joint must be 'revolute' or 'prismatic'", key="joint", value=self.joint
-            )
+            raise InputError("joint must be 'revolute' or 'prismatic'", key="joint", value=self.joint)
         for name in PARAMETERS:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
@@ -103,9 +101,7 @@ class Link:
                     "limits must be two numbers [lo, hi]", key="limits", value=self.limits
                 ) from None
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise InputError(
-                    "limits must be finite with lo < hi", key="limits", value=self.limits
-                )
+                raise InputError("limits must be finite with lo < hi", key="limits", value=self.limits)
             object.__setattr__(self, "limits", (lo, hi))
 
     @property
@@ -232,9 +228,7 @@ class Robot:
             )
         pa = self.params if params is None else np.asarray(params, dtype=np.float64)
         if pa.ndim < 2 or pa.shape[-2:] != (self.n, 5):
-            raise InputError(
-                f"link parameters need shape (..., {self.n}, 5)", key="params", value=pa.shape
-            )
+            raise InputError(f"link parameters need shape (..., {self.n}, 5)", key="params", value=pa.shape)
         batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
         size = math.prod(batch)
 
@@ -307,8 +301,7 @@ class Robot:
         ls = 1000.0 if length_unit == "mm" else 1.0
         an = 180.0 / np.pi if angle_unit == "deg" else 1.0
         head = (
-            f"{'link':>4} {'joint':<9} {'theta':>10} {'d':>10} {'a':>10} {'alpha':>10} "
-            f"{'beta':>10}  limits"
+            f"{'link':>4} {'joint':<9} {'theta':>10} {'d':>10} {'a':>10} {'alpha':>10} {'beta':>10}  limits"
         )
         units = (
             f"{'':>4} {'':<9} {f'[{angle_unit}]':>10} {f'[{length_unit}]':>10} "
@@ -381,13 +374,41 @@ def _frames_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -
 
 
 def fkine_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
-    """:meth:`Robot.fkine` in plain batched numpy (reference and benchmark baseline)."""
-    return _frames_numpy(robot, q, params)[..., -1, :, :] @ robot.tool
+    """:meth:`Robot.fkine` in plain batched numpy (reference and benchmark baseline).
+
+    The chain is multiplied out entry by entry on whole-batch arrays (a 3x4 affine matrix as twelve
+    arrays), which is the fastest plain-numpy form: no small-matrix matmul per sample.
+    """
+    jp = _joint_params(robot, q, params)
+    batch = jp.shape[:-2]
+    jp = jp.reshape(-1, robot.n, 5)
+    angles = jp[:, :, [0, 3, 4]]  # theta, alpha, beta
+    cos, sin = np.cos(angles), np.sin(angles)
+    t = [np.full(jp.shape[0], v) for v in robot.base[:3].ravel()]
+    for j in range(robot.n):
+        ct, ca, cb = cos[:, j].T
+        st, sa, sb = sin[:, j].T
+        a, d = jp[:, j, 2], jp[:, j, 1]
+        m = [
+            ct * cb - st * sa * sb, -st * ca, ct * sb + st * sa * cb, a * ct,
+            st * cb + ct * sa * sb, ct * ca, st * sb - ct * sa * cb, a * st,
+            -ca * sb, sa, ca * cb, d,
+        ]  # fmt: skip
+        t = [
+            t[4 * r] * m[c]
+            + t[4 * r + 1] * m[4 + c]
+            + t[4 * r + 2] * m[8 + c]
+            + (t[4 * r + 3] if c == 3 else 0.0)
+            for r in range(3)
+            for c in range(4)
+        ]
+    out = np.zeros((jp.shape[0], 4, 4))
+    out[:, :3, :] = np.stack(t, -1).reshape(-1, 3, 4)
+    out[:, 3, 3] = 1.0
+    return (out @ robot.tool).reshape((*batch, 4, 4))
 
 
-def error_jacobian_numpy(
-    robot: Robot, q: ArrayLike, params: ArrayLike | None = None
-) -> FloatArray:
+def error_jacobian_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
     """:meth:`Robot.error_jacobian` in plain batched numpy, written from the thesis' vectors.
 
     K1 = [0, 0, 1], K2 = [cos th, sin th, 0], K5 = [-sin th cos al, cos th cos al, sin al] (eqs 2.20,
@@ -426,8 +447,7 @@ def error_jacobian_numpy(
     p_be = np.cross(r_be, tip) + np.cross(pos, r_be) + base(k4)  # eq 2.72
     z = np.zeros_like(r_th)
     cols = [
-        np.concatenate(pair, -1)
-        for pair in ((p_th, r_th), (p_d, z), (p_a, z), (p_al, r_al), (p_be, r_be))
+        np.concatenate(pair, -1) for pair in ((p_th, r_th), (p_d, z), (p_a, z), (p_al, r_al), (p_be, r_be))
     ]
     jac = np.stack(cols, -1)  # (..., n, 6, 5)
     return np.moveaxis(jac, -3, -2).reshape((*jac.shape[:-3], 6, 5 * robot.n))
@@ -444,7 +464,11 @@ def transform_from_xyz_rpy(xyz: ArrayLike = (0, 0, 0), rpy: ArrayLike = (0, 0, 0
     """
     roll, pitch, yaw = (float(v) for v in np.asarray(rpy, dtype=float))
     cr, sr, cp, sp, cy, sy = (
-        math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw),
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
         math.sin(yaw),
     )
     out = np.eye(4)
@@ -495,7 +519,7 @@ def links_from_mdh(
         )
     a0, al0 = float(rows[0].get("a", 0.0)), float(rows[0].get("alpha", 0.0))
     base = np.eye(4)
-    base[:3, :3] = [[1, 0, 0], [0, math.cos(al0), -math.sin(al0)], [0, math.sin(al0), math.cos(al0)]]
+    base[1:3, 1:3] = [[math.cos(al0), -math.sin(al0)], [math.sin(al0), math.cos(al0)]]
     base[0, 3] = a0
     return links, base
 

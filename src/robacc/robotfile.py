@@ -64,9 +64,7 @@ def units_from(top: Table) -> Units:
     return Units(length, angle)
 
 
-def robot_from_table(
-    tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0
-) -> Robot:
+def robot_from_table(tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0) -> Robot:
     """A robot from a ``[robot]`` table: ``model = NAME``, ``file = PATH``, or inline links."""
     given = [k for k in ("model", "file", "link") if k in tab]
     if len(given) != 1:
@@ -136,13 +134,14 @@ def _inline(tab: Table, units: Units) -> Robot:
         for key in list(ctab.keys()):
             vals = ctab.numbers(key, length=len(links))
             configs[key] = np.array(
-                [units.to_si(v, "angle" if j == "revolute" else "length") for v, j in zip(vals, joints, strict=True)]
+                [
+                    units.to_si(v, "angle" if j == "revolute" else "length")
+                    for v, j in zip(vals, joints, strict=True)
+                ]
             )
         ctab.done()
     tab.done()
-    return Robot.from_links(
-        links, base=base, tool=tool, name=name, source=source, configurations=configs
-    )
+    return Robot.from_links(links, base=base, tool=tool, name=name, source=source, configurations=configs)
 
 
 def _placement(tab: Table, key: str, units: Units) -> np.ndarray:

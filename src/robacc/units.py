@@ -51,12 +51,12 @@ class Units:
 
     @staticmethod
     def kind_of_parameter(name: str) -> str:
-        """"length" for d and a, "angle" for theta, alpha and beta."""
+        """ "length" for d and a, "angle" for theta, alpha and beta."""
         return "length" if name in ("d", "a") else "angle"
 
     @staticmethod
     def kind_of_component(name: str) -> str:
-        """"length" for dX, dY, dZ; "angle" for deltaX, deltaY, deltaZ."""
+        """ "length" for dX, dY, dZ; "angle" for deltaX, deltaY, deltaZ."""
         return "length" if name.startswith("d") and not name.startswith("delta") else "angle"
 
     def of_parameter(self, name: str) -> str:

@@ -1,0 +1,96 @@
+"""The command line: output, units, and exit status 2 with one message for bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from robacc import models, pose_error
+from robacc.cli import main
+
+
+def run(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(main, list(args))
+    return result.exit_code, result.stdout, result.stderr
+
+
+def test_models_and_show() -> None:
+    code, out, _ = run("models")
+    assert code == 0
+    for name in models.names():
+        assert name in out
+    code, out, _ = run("show", "puma560", "--length-unit", "mm")
+    assert code == 0
+    assert "431.8" in out and "[mm]" in out and "Corke" in out
+
+
+def test_pose_error_prints_first_order_and_nonlinear(tmp_path: Path) -> None:
+    errors = tmp_path / "e.toml"
+    errors.write_text('[units]\nlength = "mm"\n[errors]\nd = 0.1\n[errors.link.2]\ntheta = 0.05\n')
+    code, out, _ = run("pose-error", "thesis3dof", "--q", "30,30,30", "--errors", str(errors))
+    assert code == 0, out
+    robot = models.get("thesis3dof")
+    e = np.zeros((3, 5))
+    e[:, 1] = 1e-4
+    e[1, 0] = np.radians(0.05)
+    expect = pose_error(robot, np.radians([30, 30, 30]), e)
+    rows = {line.split()[0]: line.split() for line in out.splitlines()[2:]}
+    assert float(rows["dX"][2]) == pytest.approx(expect.linear[0] * 1e3, rel=1e-5)
+    assert float(rows["dX"][3]) == pytest.approx(expect.nonlinear[0] * 1e3, rel=1e-5)
+    assert rows["deltaY"][1] == "deg"
+    assert float(rows["deltaY"][2]) == pytest.approx(np.degrees(expect.linear[4]), rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["show", "puma561"], "ROBOT = 'puma561'"),
+        (["pose-error", "thesis3dof", "--q", "30,30", "--errors", "E"], "has 3 joints"),
+        (["pose-error", "thesis3dof", "--q", "a,b,c", "--errors", "E"], "--q = 'a,b,c'"),
+        (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "MISSING"], "file not found"),
+        (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "BADLINK"], "errors.link.7"),
+        (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "BADVAL"], "errors.d = 'x'"),
+    ],
+)
+def test_bad_input_exits_2_with_one_message(tmp_path: Path, args: list[str], message: str) -> None:
+    files = {
+        "E": "[errors]\nd = 0.1\n",
+        "BADLINK": "[errors.link.7]\nd = 0.1\n",
+        "BADVAL": '[errors]\nd = "x"\n',
+    }
+    args = list(args)
+    for i, a in enumerate(args):
+        if a in files:
+            path = tmp_path / f"{a}.toml"
+            path.write_text(files[a])
+            args[i] = str(path)
+        elif a == "MISSING":
+            args[i] = str(tmp_path / "missing.toml")
+    code, out, err = run(*args)
+    assert code == 2
+    assert message in err
+    assert "Traceback" not in err + out
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_real_process_exit_status_and_no_traceback(tmp_path: Path) -> None:
+    robot = tmp_path / "r.toml"
+    robot.write_text('[robot]\n[[robot.link]]\njoint = "ball"\ntheta = 0\nd = 0\na = 1\nalpha = 0\n')
+    proc = subprocess.run(
+        [sys.executable, "-m", "robacc.cli", "show", str(robot)], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert str(robot) in proc.stderr and "robot.link[1].joint = 'ball'" in proc.stderr
+
+
+def test_demo_writes_figures(tmp_path: Path) -> None:
+    code, out, _ = run("demo", "--out", str(tmp_path / "d"))
+    assert code == 0, out
+    assert (tmp_path / "d" / "linearization.png").stat().st_size > 10_000
+    assert "(error size)^2.0" in out
