@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from _timing import best_time, machine
 
+from _timing import best_time, machine
 from robacc import models
 from robacc.kinematics import error_jacobian_numpy, fkine_numpy
 
