@@ -1,0 +1,246 @@
+"""One contract test over every distribution family (mirrored ones too), plus fitting.
+
+Each family must: integrate to one; have a monotone cdf equal to the integral of its pdf; have ppf
+invert cdf; produce samples whose mean and variance match mean() and var() within their standard errors
+(fixed seed); and have a cf equal to the Fourier transform of its pdf, computed here by adaptive
+quadrature (QAWO for the oscillatory factor, algebraic end-point weights for singular betas).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate, special
+
+from robacc.distributions import (
+    Beta,
+    Distribution,
+    Empirical,
+    Fixed,
+    Mirrored,
+    Mixture,
+    Normal,
+    Tabulated,
+    Triangular,
+    Uniform,
+    fit_beta,
+)
+from robacc.exceptions import InputError
+
+_RNG = np.random.default_rng(7)
+FAMILIES: dict[str, Distribution] = {
+    "normal": Normal(sigma=0.1, mean=0.02),
+    "uniform": Uniform(-0.5, 0.25),
+    "beta(2,10)": Beta(2, 10, -0.5, 0.5),
+    "beta(2,4)": Beta(2, 4, -0.5, 0.5),
+    "beta(0.6,0.8) singular": Beta(0.6, 0.8, -1.0, 2.0),
+    "beta from moments": Beta.from_moments(0.1, 0.15, -0.5, 0.5),
+    "triangular": Triangular(-1.0, 0.3, 2.0),
+    "triangular right-angled": Triangular(0.0, 0.0, 1.0),
+    "empirical": Empirical(_RNG.gamma(3.0, 0.1, size=400)),
+    "tabulated": Tabulated([0.0, 0.5, 1.0, 2.0], [0.0, 2.0, 1.0, 0.0]),
+    "tabulated with jumps": Tabulated([-1.0, 0.0, 1.0], [0.5, 1.0, 0.2]),
+    "mixture": Mixture([0.3, 0.7], [Normal(0.05, -0.1), Beta(2, 4, -0.5, 0.5)]),
+}
+FAMILIES.update(
+    {
+        f"mirrored {k}": Mirrored(v)
+        for k, v in list(FAMILIES.items())
+        if k in ("beta(2,10)", "triangular", "mixture", "empirical", "tabulated")
+    }
+)
+
+
+def _range(d: Distribution) -> tuple[float, float]:
+    lo, hi = d.support()
+    m, s = d.mean(), d.std()
+    return (max(lo, m - 14 * s), min(hi, m + 14 * s))
+
+
+def _breaks(d: Distribution) -> list[float]:
+    """Points where the pdf has a kink or a jump, for the quadrature."""
+    if isinstance(d, Mirrored):
+        return sorted(-x for x in _breaks(d.base))
+    if isinstance(d, Triangular):
+        return [d.mode]
+    if isinstance(d, Tabulated):
+        return list(d.x)
+    if isinstance(d, Mixture):
+        return sorted(x for c in d.components for x in [*_breaks(c), *c.support()] if math.isfinite(x))
+    return []
+
+
+def _integral(d: Distribution, f, weight=None, wvar=None) -> float:  # type: ignore[no-untyped-def]
+    lo, hi = _range(d)
+    pts = sorted({lo, hi, *[p for p in _breaks(d) if lo < p < hi]})
+    total = 0.0
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        kw = {"weight": weight, "wvar": wvar} if weight else {"points": None}
+        if not weight:
+            kw.pop("points")
+        total += integrate.quad(f, a, b, limit=400, epsabs=1e-13, epsrel=1e-11, **kw)[0]
+    return total
+
+
+def fourier_of_pdf(d: Distribution, w: float) -> complex:
+    base = d.base if isinstance(d, Mirrored) else d
+    sign = -1.0 if isinstance(d, Mirrored) else 1.0
+    if isinstance(base, Beta) and (base.r < 1 or base.s < 1):
+        # integrable end-point singularities: factor out (x - lo)^(r-1) (hi - x)^(s-1)
+        width = base.hi - base.lo
+        norm = special.beta(base.r, base.s) * width ** (base.r + base.s - 1)
+        re = integrate.quad(
+            lambda x: np.cos(sign * w * x), base.lo, base.hi, weight="alg", wvar=(base.r - 1, base.s - 1)
+        )[0]
+        im = integrate.quad(
+            lambda x: np.sin(sign * w * x), base.lo, base.hi, weight="alg", wvar=(base.r - 1, base.s - 1)
+        )[0]
+        return complex(re, im) / norm
+    re = _integral(d, d.pdf, "cos", w)
+    im = _integral(d, d.pdf, "sin", w)
+    return complex(re, im)
+
+
+@pytest.fixture(params=sorted(FAMILIES), ids=sorted(FAMILIES))
+def dist(request: pytest.FixtureRequest) -> Distribution:
+    return FAMILIES[request.param]
+
+
+def test_pdf_integrates_to_one(dist: Distribution) -> None:
+    if isinstance(dist, Beta) and dist.r < 1:
+        assert abs(fourier_of_pdf(dist, 0.0) - 1) < 1e-9
+        return
+    assert _integral(dist, dist.pdf) == pytest.approx(1.0, abs=1e-8)
+
+
+def test_cdf_monotone_and_integral_of_pdf(dist: Distribution) -> None:
+    lo, hi = _range(dist)
+    x = np.linspace(lo, hi, 2001)
+    c = dist.cdf(x)
+    assert np.all(np.diff(c) >= -1e-15)
+    assert c[0] == pytest.approx(0.0, abs=1e-9) and c[-1] == pytest.approx(1.0, abs=1e-9)
+    for xi in x[::250][1:]:
+        if isinstance(dist, Beta) and dist.r < 1:
+            ref = special.betainc(dist.r, dist.s, (xi - dist.lo) / (dist.hi - dist.lo))
+        else:
+            ref = integrate.quad(
+                dist.pdf, lo, xi, limit=400, points=[p for p in _breaks(dist) if lo < p < xi] or None
+            )[0]
+        assert dist.cdf(xi) == pytest.approx(ref, abs=1e-8)
+
+
+def test_ppf_inverts_cdf(dist: Distribution) -> None:
+    p = np.array([1e-6, 0.00135, 0.1, 0.5, 0.9, 0.99865, 1 - 1e-6])
+    x = dist.ppf(p)
+    np.testing.assert_allclose(dist.cdf(x), p, atol=1e-9)
+    assert np.all(np.diff(x) > 0)
+
+
+def test_sample_moments_within_standard_error(dist: Distribution) -> None:
+    n = 200_000
+    x = dist.sample(np.random.default_rng(2024), n)
+    sd = dist.std()
+    # standard errors of the mean and of the variance (fourth central moment from the sample)
+    se_mean = sd / math.sqrt(n)
+    m4 = float(np.mean((x - x.mean()) ** 4))
+    se_var = math.sqrt(max(m4 - sd**4, 1e-300) / n)
+    assert abs(x.mean() - dist.mean()) < 4.5 * se_mean
+    assert abs(x.var() - dist.var()) < 4.5 * se_var
+
+
+@pytest.mark.parametrize("scale", [0.0, 0.7, 6.0, 35.0])
+def test_cf_is_fourier_transform_of_pdf(dist: Distribution, scale: float) -> None:
+    w = scale / max(dist.std(), 1e-12)
+    assert abs(dist.cf(w) - fourier_of_pdf(dist, w)) < 2e-8
+
+
+def test_cf_vectorized_and_hermitian(dist: Distribution) -> None:
+    w = np.linspace(-50, 50, 101) / dist.std()
+    c = dist.cf(w)
+    np.testing.assert_allclose(c, np.conj(c[::-1]), atol=1e-12)
+    np.testing.assert_allclose(c[50], 1.0, atol=1e-14)
+    assert np.all(np.abs(c) <= 1 + 1e-12)
+
+
+@pytest.mark.parametrize("w", [100.0, 700.0, 3000.0, 10000.0])
+def test_beta_cf_far_out_in_frequency(w: float) -> None:
+    # Far beyond the contract test's range, where the Gauss-Jacobi node count must grow with |w|:
+    # against QAWO quadrature of the pdf (the cf itself is down to 1e-6 at w = 1e4).
+    b = Beta(2, 10, -0.5, 0.5)
+    re = integrate.quad(b.pdf, -0.5, 0.5, weight="cos", wvar=w, limit=2000, epsabs=1e-15)[0]
+    im = integrate.quad(b.pdf, -0.5, 0.5, weight="sin", wvar=w, limit=2000, epsabs=1e-15)[0]
+    assert abs(b.cf(w) - complex(re, im)) < 1e-12
+
+
+def test_fixed_is_a_point_mass() -> None:
+    f = Fixed(0.3)
+    assert f.discrete and f.mean() == 0.3 and f.var() == 0.0
+    np.testing.assert_array_equal(f.cdf([0.29, 0.3, 0.31]), [0, 1, 1])
+    np.testing.assert_array_equal(f.sample(np.random.default_rng(0), 5), np.full(5, 0.3))
+    np.testing.assert_allclose(f.cf([0.0, 2.0]), [1.0, np.exp(0.6j)])
+    assert f.ppf([0.5]) == pytest.approx([0.3])
+
+
+def test_empirical_samples_raw_measurements_and_keeps_moments() -> None:
+    data = np.array([0.1, 0.4, 0.35, 0.2, 0.9, 0.5])
+    e = Empirical(data)
+    drawn = e.sample(np.random.default_rng(1), 1000)
+    assert set(np.unique(drawn)) <= set(data)
+    assert e.mean() == pytest.approx(data.mean())
+    assert e.var() == pytest.approx(data.var())
+    # the smoothed density keeps the sample variance exactly
+    grid = np.linspace(-3, 4, 20001)
+    f = e.pdf(grid)
+    mean = np.trapezoid(grid * f, grid)
+    assert np.trapezoid((grid - mean) ** 2 * f, grid) == pytest.approx(data.var(), rel=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: Normal(sigma=-0.1), "sigma = -0.1: must be positive"),
+        (lambda: Uniform(1, 1), "greater than lo"),
+        (lambda: Beta(0, 1), "r = 0: must be positive"),
+        (lambda: Beta.from_moments(0.0, 0.6, -0.5, 0.5), "too large"),
+        (lambda: Triangular(0, 2, 1), "mode"),
+        (lambda: Mixture([1.0], [Normal(1), Normal(2)]), "one weight per component"),
+        (lambda: Empirical([1.0]), "at least 2"),
+        (lambda: Tabulated([0, 0, 1], [1, 1, 1]), "increasing"),
+        (lambda: Normal(sigma=float("nan")), "finite"),
+    ],
+)
+def test_bad_parameters(build, message: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(InputError, match=message):
+        build()
+
+
+@pytest.mark.parametrize("method", ["moments", "mle"])
+@pytest.mark.parametrize("true", [(2.0, 10.0), (2.0, 4.0), (5.0, 5.0)])
+def test_fit_beta_recovers_parameters(method: str, true: tuple[float, float]) -> None:
+    r, s = true
+    n = 2000
+    truth = Beta(r, s, -0.5, 0.5)
+    rng = np.random.default_rng(99)
+    fits = np.array(
+        [[f.r, f.s] for f in (fit_beta(truth.sample(rng, n), -0.5, 0.5, method) for _ in range(40))]
+    )
+    spread = fits.std(axis=0)  # what resampling at this size gives
+    one = fit_beta(truth.sample(np.random.default_rng(5), n), -0.5, 0.5, method)
+    assert abs(one.r - r) < 4 * spread[0]
+    assert abs(one.s - s) < 4 * spread[1]
+    assert abs(fits[:, 0].mean() - r) < 4 * spread[0] / math.sqrt(40) + 0.02 * r  # nearly unbiased
+
+
+def test_fit_beta_with_unknown_bounds() -> None:
+    truth = Beta(2, 4, -0.5, 0.5)
+    x = truth.sample(np.random.default_rng(3), 5000)
+    fit = fit_beta(x)  # bounds from the sample range
+    assert fit.lo < x.min() and fit.hi > x.max()
+    assert fit.mean() == pytest.approx(truth.mean(), abs=0.01)
+    assert fit.std() == pytest.approx(truth.std(), rel=0.05)
+    mle = fit_beta(x, method="mle")
+    assert mle.mean() == pytest.approx(truth.mean(), abs=0.01)
+    with pytest.raises(InputError, match="inside"):
+        fit_beta(x, lo=0.0, hi=0.5)
