@@ -8,6 +8,7 @@ quadrature (QAWO for the oscillatory factor, algebraic end-point weights for sin
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -76,10 +77,8 @@ def _integral(d: Distribution, f, weight=None, wvar=None) -> float:  # type: ign
     lo, hi = _range(d)
     pts = sorted({lo, hi, *[p for p in _breaks(d) if lo < p < hi]})
     total = 0.0
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
-        kw = {"weight": weight, "wvar": wvar} if weight else {"points": None}
-        if not weight:
-            kw.pop("points")
+    kw = {"weight": weight, "wvar": wvar} if weight else {}
+    for a, b in itertools.pairwise(pts):
         total += integrate.quad(f, a, b, limit=400, epsabs=1e-13, epsrel=1e-11, **kw)[0]
     return total
 
