@@ -152,6 +152,75 @@ def pose_error_cmd(robot: str, q_text: str, errors_file: str) -> None:
         click.echo(f"{c:<10} {units.of_component(c):<5} {lin:>14.6g} {non:>14.6g} {non - lin:>12.3g}")
 
 
+@main.command("check")
+@click.argument("study", type=click.Path(dir_okay=False))
+@_user_errors
+def check_cmd(study: str) -> None:
+    """Read and check STUDY, and say what it describes."""
+    from robacc.study import load_study
+
+    s = load_study(study)
+    click.echo(f"{study}: ok")
+    click.echo(s.describe())
+
+
+@main.command("fit")
+@click.argument("samples", type=click.Path(dir_okay=False))
+@click.option("--column", required=True, help="the column of measured errors")
+@click.option("--by", "by", default=None, help="selector columns, summed, e.g. q1,q2 (joint angles)")
+@click.option(
+    "--regions", "edges", default=None, help="region edges of the selector, e.g. -90,-75,-15,15,75,90"
+)
+@click.option("--lo", type=float, default=None, help="known lower bound of the error (else estimated)")
+@click.option("--hi", type=float, default=None, help="known upper bound of the error (else estimated)")
+@click.option("--method", type=click.Choice(["moments", "mle"]), default="moments", show_default=True)
+@click.option("--target", default="errors.link.N.theta", show_default=True, help="the study key to print")
+@click.option("--unit", default="deg", show_default=True, help="unit of the errors, for the figure's axes")
+@click.option(
+    "--plot", "plot_path", default=None, type=click.Path(dir_okay=False), help="goodness-of-fit figure (PNG)"
+)
+@_user_errors
+def fit_cmd(
+    samples: str,
+    column: str,
+    by: str | None,
+    edges: str | None,
+    lo: float | None,
+    hi: float | None,
+    method: str,
+    target: str,
+    unit: str,
+    plot_path: str | None,
+) -> None:
+    """Fit a beta to measured errors in SAMPLES.csv, one per region, and print study-file syntax."""
+    from robacc.fitting import (
+        fit_by_region,
+        format_study_toml,
+        joints_from_columns,
+        plot_fits,
+        read_csv_columns,
+    )
+
+    if (by is None) != (edges is None):
+        raise InputError("--by and --regions go together", key="--by" if by is None else "--regions")
+    by_cols = [c.strip() for c in by.split(",")] if by else []
+    data = read_csv_columns(samples, [column, *by_cols])
+    selector = sum(data[c] for c in by_cols) if by_cols else None
+    edge_values = None
+    if edges is not None:
+        try:
+            edge_values = [float(v) for v in edges.split(",")]
+        except ValueError:
+            raise InputError("must be numbers separated by commas", key="--regions", value=edges) from None
+    fits = fit_by_region(data[column], selector, edge_values, lo=lo, hi=hi, method=method)
+    joints = joints_from_columns(by_cols) if by_cols else None
+    click.echo(f"# fitted by robacc fit ({method}) from {samples}, column {column}; paste into a study file")
+    click.echo(format_study_toml(fits, target, joints))
+    if plot_path:
+        out = plot_fits(fits, plot_path, f"{Path(samples).name}: {column}", unit)
+        click.echo(f"# goodness-of-fit figure: {out}")
+
+
 @main.command("demo")
 @click.option("--out", "out_dir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
 @_user_errors

@@ -30,17 +30,19 @@ from robacc.workspace import Restriction, Workspace
 __all__ = ["DEFAULT_QUANTILES", "Output", "Study", "load_study", "study_from_dict"]
 
 DEFAULT_QUANTILES: tuple[float, ...] = (0.00135, 0.5, 0.99865)
-FAMILIES = (
-    "normal",
-    "uniform",
-    "beta",
-    "triangular",
-    "fixed",
-    "empirical",
-    "tabulated",
-    "mixture",
-    "regions",
-)
+#: Each family's keys, besides ``dist`` and ``mirror`` (and ``from``, ``to`` inside a region).
+FAMILY_KEYS: dict[str, tuple[str, ...]] = {
+    "normal": ("sigma", "mean"),
+    "uniform": ("lo", "hi"),
+    "beta": ("r", "s", "mean", "sigma", "lo", "hi"),
+    "triangular": ("lo", "mode", "hi"),
+    "fixed": ("value",),
+    "empirical": ("samples", "file", "column", "bandwidth"),
+    "tabulated": ("x", "density", "file", "x_column", "density_column"),
+    "mixture": ("weights", "of"),
+    "regions": ("by", "region"),
+}
+FAMILIES = tuple(FAMILY_KEYS)
 
 
 @dataclass(frozen=True)
@@ -297,8 +299,13 @@ def _distribution(
     units: Units,
     base_dir: Path | None,
     allow_regions: bool,
+    in_region: bool = False,
 ) -> Any:
     family = tab.string("dist", choices=FAMILIES)
+    allowed = {"dist", "mirror", *FAMILY_KEYS[family], *(("from", "to") if in_region else ())}
+    for key in tab.keys():
+        if key not in allowed:
+            raise tab.error(key, f"unknown key; {family} takes {', '.join(FAMILY_KEYS[family])}")
     scale = units.scale(kind)
     mirror = tab.boolean("mirror", False)
 
@@ -309,6 +316,8 @@ def _distribution(
         try:
             return build()
         except InputError as exc:
+            if exc.file is not None:  # already located by a Table getter
+                raise
             raise tab.error(
                 exc.key or "dist", exc.message, tab.data.get(exc.key or "dist", exc.value)
             ) from None
@@ -323,7 +332,7 @@ def _distribution(
         for rt in tab.tables("region"):
             lo, hi = rt.number("from"), rt.number("to")
             _check_angle_bounds(rt, units, lo, hi)
-            inner = _distribution(rt, kind, robot, ws, units, base_dir, allow_regions=False)
+            inner = _distribution(rt, kind, robot, ws, units, base_dir, allow_regions=False, in_region=True)
             regions.append(Region(units.to_si(lo, "angle"), units.to_si(hi, "angle"), inner))
         try:
             result: Any = Regions(by, tuple(regions))
