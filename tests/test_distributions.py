@@ -149,6 +149,19 @@ def test_sample_moments_within_standard_error(dist: Distribution) -> None:
     assert abs(x.var() - dist.var()) < 4.5 * se_var
 
 
+def test_cumulants_match_the_density(dist: Distribution) -> None:
+    k1, k2, k3, k4 = dist.cumulants()
+    assert k1 == pytest.approx(dist.mean(), abs=1e-12) and k2 == pytest.approx(dist.var(), rel=1e-9)
+    if isinstance(dist, Beta) and dist.r < 1:
+        return  # singular end points: the quadrature below does not apply; scipy's closed form is used
+    m = dist.mean()
+    m3 = _integral(dist, lambda x: (x - m) ** 3 * dist.pdf(x))
+    m4 = _integral(dist, lambda x: (x - m) ** 4 * dist.pdf(x))
+    scale = dist.var()
+    assert k3 == pytest.approx(m3, abs=1e-7 * scale**1.5)
+    assert k4 == pytest.approx(m4 - 3 * dist.var() ** 2, abs=1e-7 * scale**2)
+
+
 @pytest.mark.parametrize("scale", [0.0, 0.7, 6.0, 35.0])
 def test_cf_is_fourier_transform_of_pdf(dist: Distribution, scale: float) -> None:
     w = scale / max(dist.std(), 1e-12)

@@ -190,3 +190,78 @@ def warm_up() -> None:
     eye = np.eye(4)
     fkine_kernel(q, params, rev, eye, eye, np.empty((1, 4, 4)))
     error_jacobian_kernel(q, params, rev, eye, eye, np.empty((1, 6, 5)))
+
+
+@njit(inline="always", cache=True, fastmath=True)
+def _phi(tables, h, mu, ti, t):  # pragma: no cover - compiled
+    """phi(t) = exp(i t mu) psi(t) from table ti: psi on t = (i - 1) h, four-point Lagrange cubic,
+    phi(-t) = conj(phi(t)). Returns (real, imag)."""
+    neg = t < 0.0
+    ta = -t if neg else t
+    x = ta / h[ti] + 1.0
+    i0 = int(x) - 1
+    u = x - i0  # in [1, 2)
+    d1 = u - 1.0
+    d2 = u - 2.0
+    d3 = u - 3.0
+    l0 = -d1 * d2 * d3 / 6.0
+    l1 = u * d2 * d3 / 2.0
+    l2 = -u * d1 * d3 / 2.0
+    l3 = u * d1 * d2 / 6.0
+    v = l0 * tables[ti, i0] + l1 * tables[ti, i0 + 1] + l2 * tables[ti, i0 + 2] + l3 * tables[ti, i0 + 3]
+    vr = v.real
+    vi = -v.imag if neg else v.imag
+    ph = t * mu[ti]
+    c = math.cos(ph)
+    s = math.sin(ph)
+    return vr * c - vi * s, vr * s + vi * c
+
+
+@njit(parallel=True, cache=True, fastmath=True)
+def mixture_cf_kernel(w, weights, coef, table_of, tables, h, mu, subtract, node_mu, node_var, out):  # pragma: no cover
+    """out[f] = sum_m weights[m] (prod_k phi_{table_of[m,k]}(coef[m,k] w[f]) - [subtract[m]] normal_m(w[f])).
+
+    Arrays: w (F,), weights (M,), coef (M, K), table_of (M, K) int, tables (T, L) complex,
+    h, mu (T,), subtract (M,) bool, node_mu, node_var (M,), out (F,) complex.
+    """
+    nf = w.shape[0]
+    nm, nk = coef.shape
+    for f in prange(nf):
+        wf = w[f]
+        acc_re = 0.0
+        acc_im = 0.0
+        for m in range(nm):
+            pr = 1.0
+            pi = 0.0
+            for k in range(nk):
+                er, ei = _phi(tables, h, mu, table_of[m, k], coef[m, k] * wf)
+                pr, pi = pr * er - pi * ei, pr * ei + pi * er
+            if subtract[m]:
+                g = math.exp(-0.5 * node_var[m] * wf * wf)
+                ph = node_mu[m] * wf
+                pr -= g * math.cos(ph)
+                pi -= g * math.sin(ph)
+            acc_re += weights[m] * pr
+            acc_im += weights[m] * pi
+        out[f] = complex(acc_re, acc_im)
+
+
+@njit(parallel=True, cache=True, fastmath=True)
+def mixture_cf3_kernel(w3, weights, coef3, table_of, tables, h, mu, out):  # pragma: no cover
+    """out[f] = sum_m weights[m] prod_k phi_{table_of[m,k]}(sum_d coef3[m,d,k] w3[f,d]) (3D frequencies)."""
+    nf = w3.shape[0]
+    nm = coef3.shape[0]
+    nk = coef3.shape[2]
+    for f in prange(nf):
+        acc_re = 0.0
+        acc_im = 0.0
+        for m in range(nm):
+            pr = 1.0
+            pi = 0.0
+            for k in range(nk):
+                t = coef3[m, 0, k] * w3[f, 0] + coef3[m, 1, k] * w3[f, 1] + coef3[m, 2, k] * w3[f, 2]
+                er, ei = _phi(tables, h, mu, table_of[m, k], t)
+                pr, pi = pr * er - pi * ei, pr * ei + pi * er
+            acc_re += weights[m] * pr
+            acc_im += weights[m] * pi
+        out[f] = complex(acc_re, acc_im)

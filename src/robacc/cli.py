@@ -221,14 +221,90 @@ def fit_cmd(
         click.echo(f"# goodness-of-fit figure: {out}")
 
 
+METHOD = click.option(
+    "--method", type=click.Choice(["exact", "gaussian", "montecarlo"]), default="exact", show_default=True,
+    help="exact: first-order model, no sampling error; gaussian: Wu's normal model; montecarlo: nonlinear",
+)  # fmt: skip
+SAMPLES = click.option("--samples", type=click.IntRange(min=2), default=1_000_000, show_default=True, help="Monte Carlo samples")
+SEED = click.option("--seed", type=int, default=0, show_default=True, help="random seed (Monte Carlo, QMC)")
+
+
+@main.command("pdf")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--component", required=True, type=click.Choice(["dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"]))
+@METHOD
+@click.option("--points", type=click.IntRange(min=3), default=201, show_default=True)
+@click.option("--out", "out_file", type=click.Path(dir_okay=False), default=None, help="CSV file (default: stdout)")
+@SAMPLES
+@SEED
+@_user_errors
+def pdf_cmd(study: str, component: str, method: str, points: int, out_file: str | None, samples: int, seed: int) -> None:
+    """The density of one COMPONENT of STUDY as CSV (x,pdf) in the study's units."""
+    from robacc.propagation import propagate
+    from robacc.report.files import write_atomic
+    from robacc.report.run import pdf_csv
+    from robacc.study import load_study
+
+    s = load_study(study)
+    r = propagate(s, method, points=points, samples=samples, seed=seed, twin=False, components=(component,))
+    text = pdf_csv(r, component, s.units)
+    if out_file:
+        write_atomic(out_file, text)
+    else:
+        click.echo(text, nl=False)
+
+
+@main.command("summary")
+@click.argument("study", type=click.Path(dir_okay=False))
+@METHOD
+@click.option("--json", "as_json", is_flag=True, help="print the spec's JSON object")
+@SAMPLES
+@SEED
+@_user_errors
+def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int) -> None:
+    """Mean, standard deviation and quantiles of each component (and the envelope probability)."""
+    from robacc.propagation import propagate
+    from robacc.report.files import json_text
+    from robacc.report.run import format_table
+    from robacc.study import load_study
+
+    s = load_study(study)
+    r = propagate(s, method, samples=samples, seed=seed, twin=not as_json and method == "exact")
+    click.echo(json_text(r.summary()) if as_json else format_table(r), nl=not as_json)
+
+
+@main.command("run")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--check", type=click.IntRange(min=0), default=0, help="also run N nonlinear Monte Carlo samples")
+@click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
+@SEED
+@_user_errors
+def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int) -> None:
+    """Everything for STUDY: summary.json, a CSV (x, exact, gaussian) and a figure per component."""
+    from robacc.report.run import run_study
+    from robacc.study import load_study
+
+    files = run_study(load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo)
+    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+
+
 @main.command("demo")
 @click.option("--out", "out_dir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
+@click.option("--check", type=click.IntRange(min=0), default=400_000, show_default=True)
 @_user_errors
-def demo_cmd(out_dir: str) -> None:
-    """Run robacc's main job on a built-in example and write its figures to OUT."""
-    from robacc.demo import run_demo
+def demo_cmd(out_dir: str, check: int) -> None:
+    """Run robacc's main job on the built-in PUMA 560 study and write its results to OUT."""
+    from importlib.resources import files
 
-    run_demo(Path(out_dir), echo=click.echo)
+    from robacc.report.run import run_study
+    from robacc.study import load_study
+
+    path = files("robacc") / "studies" / "puma560_mixed.toml"
+    study = load_study(str(path))
+    click.echo(f"study: {path}\n{study.describe()}\n")
+    written = run_study(study, Path(out_dir), check=check, echo=click.echo)
+    click.echo(f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (summary.json, a CSV and a PNG per component)")
 
 
 if __name__ == "__main__":  # pragma: no cover

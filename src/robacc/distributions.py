@@ -108,6 +108,26 @@ class Distribution(ABC):
     def std(self) -> float:
         return math.sqrt(self.var())
 
+    def cumulants(self) -> tuple[float, float, float, float]:
+        """(kappa1, kappa2, kappa3, kappa4): mean, variance, and the third and fourth cumulants.
+
+        Cumulants of independent terms add, and kappa_n(a X) = a^n kappa_n(X), which is how propagation
+        gets the skewness and kurtosis of a linear combination exactly.
+        """
+        return self._cumulants()
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        # default: central moments of the density by quadrature (families override with closed forms)
+        from scipy import integrate
+
+        m, v = self.mean(), self.var()
+        lo, hi = self.support()
+        s = math.sqrt(v)
+        a, b = max(lo, m - 40 * s), min(hi, m + 40 * s)
+        m3 = integrate.quad(lambda x: (x - m) ** 3 * float(self.pdf(x)), a, b, limit=400)[0]
+        m4 = integrate.quad(lambda x: (x - m) ** 4 * float(self.pdf(x)), a, b, limit=400)[0]
+        return (m, v, m3, m4 - 3 * v * v)
+
     @abstractmethod
     def mean(self) -> float: ...
 
@@ -209,6 +229,10 @@ class _Scipy(Distribution):
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return self._frozen.rvs(size=size, random_state=rng)
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        m, v, skew, exkurt = (float(x) for x in self._frozen.stats(moments="mvsk"))
+        return (self.mean(), self.var(), skew * v**1.5, exkurt * v * v)
 
 
 class Normal(_Scipy):
@@ -325,16 +349,58 @@ class Beta(_Scipy):
 
     def _cf(self, w: FloatArray) -> ComplexArray:
         width = self.hi - self.lo
-        zmax = float(np.max(np.abs(w))) * width if w.size else 0.0
-        n = int(min(max(24, math.ceil(zmax / 2.0) + 24), 4096))
-        u, wts = _jacobi_rule(n, self.r, self.s)
         flat = w.reshape(-1)
         out = np.empty(flat.shape, dtype=np.complex128)
-        step = max(1, 2_000_000 // n)  # bounded memory: (chunk, n) complex at a time
-        for i in range(0, flat.size, step):
-            wi = flat[i : i + step, None]
-            out[i : i + step] = np.exp(1j * wi[:, 0] * self.lo) * (np.exp(1j * wi * width * u) @ wts)
+        z = np.abs(flat) * width
+        far = z > _beta_asymptotic_threshold(self.r, self.s)
+        if np.any(far):
+            out[far] = _beta_cf_asymptotic(flat[far] * width, self.r, self.s) * np.exp(1j * flat[far] * self.lo)
+        near = np.flatnonzero(~far)
+        # Gauss-Jacobi in chunks of increasing |w|, each with the node count its own largest |w| needs.
+        order = near[np.argsort(z[near])]
+        start = 0
+        while start < order.size:
+            zmax = float(z[order[min(start + 4095, order.size - 1)]])
+            n = int(min(max(24, math.ceil(zmax / 2.0) + 24), 8192))
+            stop = min(order.size, start + max(1, min(4096, 4_000_000 // n)))
+            idx = order[start:stop]
+            u, wts = _jacobi_rule(n, self.r, self.s)
+            wi = flat[idx, None]
+            out[idx] = np.exp(1j * wi[:, 0] * self.lo) * (np.exp(1j * wi * (width * u)) @ wts)
+            start = stop
         return out.reshape(w.shape)
+
+
+def _beta_asymptotic_threshold(r: float, s: float) -> float:
+    """|t| beyond which the asymptotic series of 1F1(r; r + s; i t) is used (accurate to ~1e-15)."""
+    return max(80.0, 6.0 * (r + s) ** 2)
+
+
+def _beta_cf_asymptotic(t: FloatArray, r: float, s: float, terms: int = 40) -> ComplexArray:
+    """1F1(a; b; i t), a = r, b = r + s, for large |t| (DLMF 13.7.2, upper sign for arg(i t) = pi/2):
+
+    Gamma(b) [ e^{it} (it)^{a-b} / Gamma(a) sum_k (1-a)_k (b-a)_k / k! (it)^{-k}
+             + e^{i pi a} (it)^{-a} / Gamma(b-a) sum_k (a)_k (a-b+1)_k / k! (-it)^{-k} ].
+    The first sum is the upper end point's contribution, the second the lower one's; both terminate
+    for integer r or s. Negative t by conjugate symmetry.
+    """
+    a, b = r, r + s
+    ta = np.abs(t)
+    z = 1j * ta
+    s1 = np.ones_like(z)
+    s2 = np.ones_like(z)
+    c1 = np.ones_like(z)
+    c2 = np.ones_like(z)
+    for k in range(terms):
+        c1 = c1 * (1 - a + k) * (b - a + k) / ((k + 1) * z)
+        c2 = c2 * (a + k) * (a - b + 1 + k) / ((k + 1) * (-z))
+        s1 = s1 + c1
+        s2 = s2 + c2
+    log_g = special.gammaln(b)
+    term1 = np.exp(log_g - special.gammaln(a)) * np.exp(1j * ta) * np.exp((a - b) * np.log(z)) * s1
+    term2 = np.exp(log_g - special.gammaln(b - a)) * np.exp(1j * math.pi * a) * np.exp(-a * np.log(z)) * s2
+    out = term1 + term2
+    return np.where(t < 0, np.conj(out), out)
 
 
 class Triangular(_Scipy):
@@ -397,6 +463,9 @@ class Fixed(Distribution):
 
     def _cf(self, w: FloatArray) -> ComplexArray:
         return np.exp(1j * w * self.value)
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        return (self.value, 0.0, 0.0, 0.0)
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return np.full(size, self.value)
@@ -467,6 +536,12 @@ class Empirical(Distribution):
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return rng.choice(self.samples, size=size, replace=True)
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        # the shrunk points carry kappa3 and kappa4; the normal kernel adds only to kappa2
+        d = self._centres - self._m
+        m2, m3, m4 = (float(np.mean(d**k)) for k in (2, 3, 4))
+        return (self._m, self._s2, m3, m4 - 3 * m2 * m2)
 
 
 class Tabulated(Distribution):
@@ -582,6 +657,12 @@ class Mixture(Distribution):
     def _cf(self, w: FloatArray) -> ComplexArray:
         return sum(wk * c.cf(w) for wk, c in zip(self.weights, self.components, strict=True))
 
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        raw = np.zeros(5)
+        for w, c in zip(self.weights, self.components, strict=True):
+            raw += w * np.array(raw_moments(c.cumulants()))
+        return cumulants_from_raw(raw)
+
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         which = rng.choice(len(self.components), size=size, p=self.weights)
         out = np.empty(which.shape)
@@ -627,6 +708,32 @@ class Mirrored(Distribution):
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return -self.base.sample(rng, size)
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        k1, k2, k3, k4 = self.base.cumulants()
+        return (-k1, k2, -k3, k4)
+
+
+def raw_moments(kappa: tuple[float, float, float, float] | FloatArray) -> tuple[float, ...]:
+    """(1, E X, E X^2, E X^3, E X^4) from the first four cumulants."""
+    k1, k2, k3, k4 = (float(v) for v in kappa)
+    return (
+        1.0,
+        k1,
+        k2 + k1**2,
+        k3 + 3 * k2 * k1 + k1**3,
+        k4 + 4 * k3 * k1 + 3 * k2**2 + 6 * k2 * k1**2 + k1**4,
+    )
+
+
+def cumulants_from_raw(raw: ArrayLike) -> tuple[float, float, float, float]:
+    """The first four cumulants from raw moments (m0 = 1, m1, m2, m3, m4)."""
+    m0, m1, m2, m3, m4 = (float(v) for v in np.asarray(raw, dtype=float))
+    m1, m2, m3, m4 = m1 / m0, m2 / m0, m3 / m0, m4 / m0
+    k2 = m2 - m1**2
+    k3 = m3 - 3 * m2 * m1 + 2 * m1**3
+    k4 = m4 - 4 * m3 * m1 - 3 * m2**2 + 12 * m2 * m1**2 - 6 * m1**4
+    return (m1, k2, k3, k4)
 
 
 # --- fitting -------------------------------------------------------------------------------------

@@ -204,6 +204,30 @@ class ErrorModel:
                     out[mask, k] = dist.sample(rng, count)
         return out
 
+    def gaussian_twin(self) -> ErrorModel:
+        """The same model with every error replaced by a normal of the same mean and variance (Wu 1984);
+        a zero-variance error stays a fixed value."""
+        from robacc.distributions import Fixed, Normal
+
+        def twin(d: Distribution) -> Distribution:
+            return Normal(sigma=d.std(), mean=d.mean()) if d.var() > 0 else Fixed(d.mean())
+
+        entries: dict[int, Entry] = {}
+        for k, e in self.entries.items():
+            if isinstance(e, Regions):
+                entries[k] = Regions(e.by, tuple(Region(r.lo, r.hi, twin(r.dist)) for r in e.regions))
+            else:
+                entries[k] = twin(e)
+        return ErrorModel(self.n, entries)
+
+    def boundaries(self) -> list[tuple[tuple[int, ...], tuple[float, ...]]]:
+        """(joints, boundary values) of every configuration-dependent error, for quadrature."""
+        out = []
+        for e in self.entries.values():
+            if isinstance(e, Regions):
+                out.append((e.by, tuple(sorted({v for r in e.regions for v in (r.lo, r.hi)}))))
+        return out
+
     def describe(self) -> list[tuple[str, str]]:
         """(parameter label, description) for every nonzero error."""
         rows = []

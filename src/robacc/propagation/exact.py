@@ -1,0 +1,326 @@
+"""Exact propagation of the first-order model: densities without sampling error (thesis 3.1-3.3).
+
+Each component is y = sum_k J_ck(q) e_k with independent e_k whose distributions may depend on the
+configuration. Its characteristic function is
+
+    Phi(w) = sum_m omega_m prod_k phi_k(J_ck(q_m) w; q_m)                         (thesis eq 3.34, as cfs)
+
+with configuration nodes q_m and weights omega_m (:mod:`robacc.quadrature`; one node for a fixed
+configuration). Phi is inverted once:
+
+- **Cell averages.** The density is reported as its average over each grid cell of width dx. On a
+  lattice of L cells (the grid plus a margin of a quarter of its width on each side, period P = L dx)
+  the averages are (1/P) sum_k Phi(w_k) sinc(w_k dx / 2) exp(-i w_k x_j), w_k = 2 pi k / P, summed by
+  one FFT after folding frequencies beyond the lattice's own onto it (Poisson summation). Frequencies
+  are added in blocks until a block adds less than the tolerance; the last block's size is reported as
+  the truncation error. An integrable singularity (the thesis' 1-DOF dY at 0) thus gives a finite,
+  correct cell value instead of a spike.
+- **Narrow nodes.** A configuration whose conditional spread is below a few cells has a cf that decays
+  slowly on the lattice; its matching normal N(mu_m, sigma_m^2) is subtracted from Phi and added back
+  exactly as differences of the normal cdf at the cell edges.
+- **Moments** come from cumulants, which add over the independent terms; the configuration mixture
+  combines raw moments.
+- **The envelope** P(|dP| <= r) is a Parseval sum over a 3D lattice: (1/V) sum_k Phi_3(w_k) B(w_k),
+  B(w) = 4 pi (sin(r|w|) - r|w| cos(r|w|)) / |w|^3 the transform of the ball.
+
+Errors reported with each component: ``truncation`` (absolute density, from the frequency series),
+``configuration`` (absolute density, the difference to a rule of half the order, an overestimate of the
+error of the full rule), ``tail_mass`` (probability in the lattice margins, outside the grid).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import fft, special
+
+from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
+from robacc.errors import ErrorModel
+from robacc.kinematics import COMPONENTS
+from robacc.propagation._cf import CFTables, mixture_cf, mixture_cf3
+from robacc.propagation.result import ComponentResult, Envelope
+from robacc.quadrature import ConfigurationNodes
+
+FloatArray = NDArray[np.float64]
+ComplexArray = NDArray[np.complex128]
+
+#: internal lattice cells per output cell (odd, so output cell centres are lattice cell centres)
+SUBCELLS = 1
+#: a node is narrow when its conditional std is below this many lattice cells
+NARROW = 4.0
+
+
+@dataclass
+class LinearCombination:
+    """y = sum_k coef[m, k] e_k at node m, with e_k ~ dists[k][which[m, k]]; nodes weighted."""
+
+    weights: FloatArray  # (M,)
+    coef: FloatArray  # (M, K)
+    which: NDArray[np.intp]  # (M, K)
+    dists: list[list[Distribution]]  # per k, the choices
+    _tables: CFTables | None = None
+    _table_of: NDArray[np.intp] | None = None
+
+    @classmethod
+    def from_model(
+        cls, jac_rows: FloatArray, model: ErrorModel, nodes: ConfigurationNodes
+    ) -> LinearCombination:
+        """jac_rows (M, R, 5n): R rows of the error Jacobian at each node (R = 1 for a component)."""
+        active = model.active
+        coef = jac_rows[:, :, active] if jac_rows.ndim == 3 else jac_rows[:, active]
+        which = np.stack([model.assign(k, nodes.q) for k in active], axis=-1) if active else np.zeros(
+            (nodes.size, 0), dtype=np.intp
+        )
+        return cls(nodes.weights, coef, which, [model.choices(k) for k in active])
+
+    def node_cumulants(self) -> FloatArray:
+        """Conditional cumulants kappa_1..4 of y at every node, shape (M, 4)."""
+        out = np.zeros((self.weights.size, 4))
+        for k, choices in enumerate(self.dists):
+            kap = np.array([d.cumulants() for d in choices])  # (C, 4)
+            c = self.coef[:, k]
+            out += kap[self.which[:, k]] * np.stack([c, c**2, c**3, c**4], axis=-1)
+        return out
+
+    def support(self) -> tuple[float, float]:
+        lo = np.zeros(self.weights.size)
+        hi = np.zeros(self.weights.size)
+        for k, choices in enumerate(self.dists):
+            sup = np.array([d.support() for d in choices])[self.which[:, k]]  # (M, 2)
+            c = self.coef[:, k]
+            with np.errstate(invalid="ignore"):
+                a, b = c * sup[:, 0], c * sup[:, 1]
+            a = np.where(c == 0, 0.0, a)
+            b = np.where(c == 0, 0.0, b)
+            lo += np.minimum(a, b)
+            hi += np.maximum(a, b)
+        return float(lo.min()), float(hi.max())
+
+    def subset(self, mask: NDArray[np.bool_]) -> LinearCombination:
+        """The nodes where ``mask`` holds, keeping their (unnormalized) weights."""
+        return LinearCombination(self.weights[mask], self.coef[mask], self.which[mask], self.dists)
+
+    def tables(self) -> CFTables:
+        if self._tables is None:
+            self._tables = CFTables([d for choices in self.dists for d in choices])
+            self._table_of = np.zeros(self.which.shape, dtype=np.intp)
+            for k, choices in enumerate(self.dists):
+                rows = np.array([self._tables.index(d) for d in choices], dtype=np.intp)
+                self._table_of[:, k] = rows[self.which[:, k]]
+        return self._tables
+
+    def cf(self, w: FloatArray, subtract: NDArray[np.bool_] | None = None, mu: FloatArray | None = None,
+           var: FloatArray | None = None) -> ComplexArray:  # fmt: skip
+        """Phi(w) for a vector of w; where ``subtract`` (M,) is True, the node's normal cf is removed."""
+        tables = self.tables()
+        assert self._table_of is not None
+        return mixture_cf(w, self.weights, self.coef, self._table_of, tables, subtract, mu, var)
+
+
+def mixture_moments(node_kappa: FloatArray, weights: FloatArray) -> tuple[float, float, float, float]:
+    """Mean, std, skewness, Pearson kurtosis of the node mixture."""
+    raw = np.zeros(5)
+    for kap, w in zip(node_kappa, weights, strict=True):
+        raw += w * np.array(raw_moments(kap))
+    k1, k2, k3, k4 = cumulants_from_raw(raw)
+    k2 = max(k2, 0.0)
+    sd = math.sqrt(k2)
+    if sd == 0:
+        return k1, 0.0, 0.0, 3.0
+    return k1, sd, k3 / sd**3, k4 / k2**2 + 3.0
+
+
+def _normal_cells(
+    edges: FloatArray, mu: FloatArray, sd: FloatArray, weights: FloatArray, k3: FloatArray | None = None
+) -> FloatArray:
+    """sum_m w_m P(edge_j <= Y_m < edge_{j+1}) per cell for Y_m ~ N(mu_m, sd_m^2), shape (len(edges) - 1,),
+    with the first Edgeworth term (skewness gamma_m = k3_m / sd_m^3) when k3 is given:
+    F(x) = Phi(z) - phi(z) gamma_m (z^2 - 1) / 6."""
+    out = np.zeros(edges.size - 1)
+    step = max(1, 2_000_000 // edges.size)
+    for s in range(0, mu.size, step):
+        m, d, w = mu[s : s + step, None], sd[s : s + step, None], weights[s : s + step]
+        pos = d > 0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where(pos, (edges[None, :] - m) / np.where(pos, d, 1.0), 0.0)
+        cdf = np.where(pos, special.ndtr(z), (edges[None, :] >= m).astype(float))
+        if k3 is not None:
+            gamma = np.where(pos[:, 0], k3[s : s + step] / np.where(pos[:, 0], d[:, 0], 1.0) ** 3, 0.0)
+            cdf = cdf - np.where(pos, np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi) * (z * z - 1), 0.0) * gamma[:, None] / 6
+        out += w @ np.diff(cdf, axis=1)
+    return out
+
+
+def density(
+    lin: LinearCombination,
+    name: str,
+    points: int = 401,
+    rtol: float = 1e-7,
+    max_frequencies: int = 2**22,
+    coarse: LinearCombination | None = None,
+) -> ComponentResult:
+    """The exact density of one component on ``points`` grid points (see the module docstring)."""
+    kap = lin.node_cumulants()
+    mean, sd, skew, kurt = mixture_moments(kap, lin.weights)
+    mu_m, var_m = kap[:, 0], np.maximum(kap[:, 1], 0.0)
+    lo_sup, hi_sup = lin.support()
+    if sd == 0.0:  # every error is zero or fixed: a point mass
+        width = max(abs(mean) * 1e-9, 1e-15)
+        x = np.linspace(mean - width, mean + width, points)
+        pdf = np.zeros(points)
+        pdf[points // 2] = 1.0 / (x[1] - x[0])
+        edges = np.array([mean - width, mean, mean, mean + width])
+        return ComponentResult(name, x, pdf, mean, 0.0, 0.0, 3.0, edges, np.array([0.0, 0.0, 1.0, 1.0]),
+                               {"truncation": 0.0, "configuration": 0.0, "tail_mass": 0.0, "point_mass": True})  # fmt: skip
+    a, b = max(lo_sup, mean - 8 * sd), min(hi_sup, mean + 8 * sd)
+    x = np.linspace(a, b, points)
+    dx_out = (b - a) / (points - 1)
+    dx = dx_out / SUBCELLS
+    n_grid = points * SUBCELLS
+    margin = int(math.ceil(0.25 * n_grid))
+    size = fft.next_fast_len(n_grid + 2 * margin)
+    x0 = a - (margin + SUBCELLS // 2) * dx  # centre of lattice cell 0; output cell i = lattice cells
+    period = size * dx  # margin + i*S .. margin + i*S + S - 1
+    # Narrow nodes: conditional spread below NARROW cells. Their non-normal residual is a signed measure
+    # of zero mass, mean and variance much narrower than a cell, whose cf decays only at w ~ 1/sigma_m;
+    # they leave the series and enter in closed form (normal + Edgeworth skewness term), with a cdf
+    # error below their total weight times the Edgeworth remainder.
+    narrow = np.sqrt(var_m) < NARROW * dx
+    wide = lin.subset(~narrow) if (~narrow).any() else None
+    peak_guess = 1.0 / (sd * math.sqrt(2 * math.pi))
+    tol = rtol * peak_guess  # absolute, density units
+
+    dk = 2 * math.pi / period
+    k_first = int(min(size // 2 + 1, max(64, math.ceil(12.0 * period / (2 * math.pi * sd)))))
+    kmax_all = max_frequencies
+
+    folded = np.zeros(size, dtype=np.complex128)
+    k0, block, last = 0, k_first, math.inf
+    converged = False
+    while k0 < kmax_all:
+        k = np.arange(k0, k0 + block)
+        w = k * dk
+        phi = wide.cf(w) if wide is not None else np.zeros(w.shape, dtype=np.complex128)
+        terms = phi * np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
+        terms *= np.where(k == 0, 1.0, 2.0)
+        np.add.at(folded, k % size, terms)
+        last = float(np.abs(terms).sum()) / period
+        k0 += block
+        if k0 > k_first and last < tol:
+            converged = True
+            break
+        block = k_first if k0 < 8 * k_first else k0  # then double
+    cells = np.real(fft.fft(folded)) / period
+    if narrow.any():
+        edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
+        cells += _normal_cells(edges_lat, mu_m[narrow], np.sqrt(var_m[narrow]), lin.weights[narrow], kap[narrow, 2]) / dx
+
+    config_err = 0.0
+    if coarse is not None:
+        ck = np.arange(0, min(k0, 4 * k_first))
+        w = ck * dk
+        diff = lin.cf(w) - coarse.cf(w)
+        config_err = float(np.abs(diff * np.sinc(w * dx / (2 * math.pi))).sum() * 2 / period)
+
+    negative = float(-cells[cells < 0].sum() * dx)
+    cells = np.maximum(cells, 0.0)
+    total = float(cells.sum() * dx)
+    cells /= total
+    cdf_edges = np.concatenate([[0.0], np.cumsum(cells) * dx])
+    edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
+    inner = cells[margin : margin + n_grid].reshape(points, SUBCELLS).mean(axis=1)
+    tail = 1.0 - float(inner.sum() * dx_out)
+    error = {
+        "truncation": last,
+        "configuration": config_err,
+        "tail_mass": max(tail, 0.0),
+        "negative_mass_clipped": negative,
+        "frequencies": int(k0),
+        "narrow_weight": float(lin.weights[narrow].sum()),
+        "converged": converged,
+        "lattice_cells": int(size),
+    }
+    return ComponentResult(name, x, inner, mean, sd, skew, kurt, edges_lat, cdf_edges, error)
+
+
+def _ball_transform(r: float, wn: FloatArray) -> FloatArray:
+    """int_{|x| <= r} exp(i w.x) dx = 4 pi (sin(r w) - r w cos(r w)) / w^3, |w| = wn."""
+    z = r * wn
+    out = np.empty_like(wn)
+    small = z < 1e-2
+    zs = z[small]
+    out[small] = (4 * math.pi / 3) * r**3 * (1 - zs**2 / 10 + zs**4 / 280)
+    zl = z[~small]
+    out[~small] = 4 * math.pi * r**3 * (np.sin(zl) - zl * np.cos(zl)) / zl**3
+    return out
+
+
+def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1e-6) -> Envelope:
+    """P(|y| <= radius) for the 3-vector y = coef[m] e (coef (M, 3, K)), by a 3D Parseval sum."""
+    M = lin3.weights.size
+    kap = np.zeros((M, 3, 2))
+    for k, choices in enumerate(lin3.dists):
+        km = np.array([d.cumulants()[:2] for d in choices])[lin3.which[:, k]]  # (M, 2)
+        c = lin3.coef[:, :, k]
+        kap[:, :, 0] += c * km[:, None, 0]
+        kap[:, :, 1] += c**2 * km[:, None, 1]
+    mu = kap[:, :, 0]
+    sd = np.sqrt(np.maximum(kap[:, :, 1], 0))
+    lo_mass = (mu - 9 * sd).min(axis=0)
+    hi_mass = (mu + 9 * sd).max(axis=0)
+    period = np.maximum(hi_mass, radius) - np.minimum(lo_mass, -radius) + 2 * radius
+    period = np.maximum(period, 1e-300)
+    sig = np.maximum(sd.min(axis=0), 1e-300)
+    # frequencies until a normal of the smallest spread has decayed below atol^2
+    kmax = np.ceil(math.sqrt(2 * math.log(1 / atol**2)) / sig * period / (2 * math.pi)).astype(int)
+    kmax = np.minimum(kmax, 60)
+    g = [np.arange(-kk, kk + 1) * 2 * math.pi / p for kk, p in zip(kmax, period, strict=True)]
+    wx, wy, wz = np.meshgrid(*g, indexing="ij")
+    w3 = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], axis=1)  # (F, 3)
+    half = (w3[:, 0] > 0) | ((w3[:, 0] == 0) & ((w3[:, 1] > 0) | ((w3[:, 1] == 0) & (w3[:, 2] >= 0))))
+    w3 = w3[half]
+    mult = np.where(np.all(w3 == 0, axis=1), 1.0, 2.0)
+    ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
+    tables = lin3.tables()
+    assert lin3._table_of is not None
+    phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)
+    total = float(np.real(phi @ (mult * ball)))
+    prob = total / float(np.prod(period))
+    # the last shell of frequencies, as an estimate of what was left out
+    edge = np.any(np.abs(w3) >= (np.array([gg.max() for gg in g]) - 1e-12), axis=1)
+    tail = float(np.abs(ball[edge]).sum() / np.prod(period)) * 1e-3
+    return Envelope(radius, float(min(max(prob, 0.0), 1.0)), error=tail)
+
+
+def propagate_exact(
+    jac: FloatArray,
+    model: ErrorModel,
+    nodes: ConfigurationNodes,
+    components: tuple[str, ...],
+    *,
+    points: int = 401,
+    envelope: float | None = None,
+    coarse_nodes: ConfigurationNodes | None = None,
+    coarse_jac: FloatArray | None = None,
+    rtol: float = 1e-7,
+) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
+    """All requested components (and the envelope) from the error Jacobian at the nodes, (M, 6, 5n)."""
+    t0 = time.perf_counter()
+    out = {}
+    for name in components:
+        row = COMPONENTS.index(name)
+        lin = LinearCombination.from_model(jac[:, row, :], model, nodes)
+        coarse = None
+        if coarse_nodes is not None and coarse_jac is not None:
+            coarse = LinearCombination.from_model(coarse_jac[:, row, :], model, coarse_nodes)
+        out[name] = density(lin, name, points=points, rtol=rtol, coarse=coarse)
+    env = None
+    if envelope is not None:
+        lin3 = LinearCombination.from_model(jac[:, :3, :], model, nodes)
+        env = envelope_probability(lin3, envelope)
+    return out, env, {"seconds": time.perf_counter() - t0, "nodes": nodes.size, "rule": nodes.kind}

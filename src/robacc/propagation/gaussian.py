@@ -1,0 +1,33 @@
+"""Wu's Gaussian model (1984): every parameter error replaced by a normal of the same mean and variance.
+
+At a fixed configuration the pose error is N(J mu, J Sigma J^T); its 6x6 covariance and the
+eigen-decomposition of the position block (the error ellipsoid) are in ``Result.info``. Over a random
+configuration it is the mixture of those normals. The densities are computed by the exact engine on
+the twin error model, so both answers share one code path and one grid convention.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robacc.errors import ErrorModel
+
+FloatArray = NDArray[np.float64]
+
+
+def covariance(jac: FloatArray, model: ErrorModel, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Mean (6,) and covariance (6, 6) of the first-order pose error at one configuration:
+    J mu and J Sigma J^T with Sigma = diag(var) (independent errors)."""
+    mu = model.means(q)
+    var = model.variances(q)
+    return jac @ mu, (jac * var) @ jac.T
+
+
+def ellipsoid(cov: FloatArray) -> dict[str, Any]:
+    """Principal axes of the position covariance: semi-axes of the 1-sigma ellipsoid and directions."""
+    vals, vecs = np.linalg.eigh(cov[:3, :3])
+    vals = np.maximum(vals, 0.0)
+    return {"semi_axes": np.sqrt(vals)[::-1].tolist(), "axes": vecs[:, ::-1].T.tolist()}

@@ -1,0 +1,164 @@
+"""Monte Carlo through the full nonlinear kinematics: the ground truth the exact method is checked
+against, and the only method that shows where the first-order model stops being good enough.
+
+Each sample draws a configuration from the workspace and all 5n parameter errors from the error model
+(at that configuration), builds the perturbed link table and evaluates the exact pose:
+dP = p_actual - p_nominal, delta = the rotation vector of R_actual R_nominal^T. With ``linear=True`` the
+first-order model y = J_e(q) e is sampled instead, which separates linearization error from sampling
+error.
+
+Samples are drawn in fixed blocks of :data:`BLOCK`; block b uses the b-th child of
+``SeedSequence(seed)``, so the numbers depend on the seed and the sample count only, not on how the
+work is chunked or spread over workers. Memory stays bounded: each component keeps running moments and
+a fine histogram (:data:`BINS` bins over a range fixed by the first block, with under- and overflow).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robacc.errors import ErrorModel
+from robacc.kinematics import COMPONENTS, Robot
+from robacc.propagation.result import ComponentResult, Envelope
+from robacc.workspace import Workspace
+
+FloatArray = NDArray[np.float64]
+BLOCK = 65_536
+BINS = 1 << 15
+
+
+def rotation_vectors(r: FloatArray) -> FloatArray:
+    """Rotation vectors (axis times angle) of rotation matrices (..., 3, 3); stable at small angles."""
+    vee = 0.5 * np.stack([r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1)
+    s = np.linalg.norm(vee, axis=-1)
+    c = 0.5 * (np.trace(r, axis1=-2, axis2=-1) - 1.0)
+    angle = np.arctan2(s, c)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(s > 1e-8, angle / s, 1.0 + s * s / 6.0)
+    return vee * scale[..., None]
+
+
+def draw_block(
+    robot: Robot, ws: Workspace, model: ErrorModel, rng: np.random.Generator, size: int, linear: bool
+) -> tuple[FloatArray, FloatArray]:
+    """``size`` samples of the six errors, (size, 6), and their configurations (size, n)."""
+    q = ws.sample(rng, size)
+    e = model.sample(q, rng)
+    if linear:
+        return np.einsum("mij,mj->mi", robot.error_jacobian(q), e), q
+    nominal = robot.fkine(q)
+    actual = robot.fkine(q, robot.params + e.reshape(size, robot.n, 5))
+    dp = actual[:, :3, 3] - nominal[:, :3, 3]
+    rel = actual[:, :3, :3] @ np.swapaxes(nominal[:, :3, :3], -1, -2)
+    return np.concatenate([dp, rotation_vectors(rel)], axis=1), q
+
+
+@dataclass
+class Accumulator:
+    """Running sums for one component: power sums about a pilot centre, and a fine histogram."""
+
+    centre: float
+    lo: float
+    hi: float
+    n: int = 0
+    sums: FloatArray = field(default_factory=lambda: np.zeros(4))
+    counts: NDArray[np.int64] = field(default_factory=lambda: np.zeros(BINS + 2, dtype=np.int64))
+    vmin: float = math.inf
+    vmax: float = -math.inf
+
+    def add(self, y: FloatArray) -> None:
+        d = y - self.centre
+        self.sums += [d.sum(), (d**2).sum(), (d**3).sum(), (d**4).sum()]
+        self.n += y.size
+        self.vmin, self.vmax = min(self.vmin, float(y.min())), max(self.vmax, float(y.max()))
+        idx = np.floor((y - self.lo) / (self.hi - self.lo) * BINS).astype(np.int64) + 1
+        self.counts += np.bincount(np.clip(idx, 0, BINS + 1), minlength=BINS + 2)
+
+    def moments(self) -> tuple[float, float, float, float]:
+        m1, m2, m3, m4 = self.sums / self.n
+        var = m2 - m1 * m1
+        mean = self.centre + m1
+        c3 = m3 - 3 * m1 * m2 + 2 * m1**3
+        c4 = m4 - 4 * m1 * m3 + 6 * m1 * m1 * m2 - 3 * m1**4
+        sd = math.sqrt(max(var, 0.0))
+        if sd == 0:
+            return mean, 0.0, 0.0, 3.0
+        return mean, sd, c3 / sd**3, c4 / var**2
+
+    def result(self, name: str, points: int) -> ComponentResult:
+        mean, sd, skew, kurt = self.moments()
+        lo, hi = max(self.vmin, mean - 8 * sd), min(self.vmax, mean + 8 * sd)
+        if not hi > lo:
+            lo, hi = mean - 1e-15, mean + 1e-15
+        edges_fine = np.concatenate([[min(self.vmin, self.lo)], np.linspace(self.lo, self.hi, BINS + 1), [max(self.vmax, self.hi)]])
+        cdf_fine = np.concatenate([[0.0], np.cumsum(self.counts) / self.n])
+        # drop the zero-width under/overflow cells if empty
+        keep = np.concatenate([[True], np.diff(edges_fine) > 0])
+        edges_fine, cdf_fine = edges_fine[keep], cdf_fine[keep]
+        x = np.linspace(lo, hi, points)
+        dx = x[1] - x[0]
+        out_edges = np.concatenate([x - dx / 2, [x[-1] + dx / 2]])
+        pdf = np.diff(np.interp(out_edges, edges_fine, cdf_fine)) / dx
+        n = self.n
+        se = {
+            "samples": n,
+            "mean": sd / math.sqrt(n),
+            "std": sd * math.sqrt(max(kurt - 1.0, 0.0) / (4 * n)),
+            "histogram_bin": (self.hi - self.lo) / BINS,
+            "outside_histogram": int(self.counts[0] + self.counts[-1]),
+        }
+        return ComponentResult(name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se})
+
+
+def propagate_montecarlo(
+    robot: Robot,
+    ws: Workspace,
+    model: ErrorModel,
+    components: tuple[str, ...],
+    *,
+    samples: int = 1_000_000,
+    seed: int = 0,
+    linear: bool = False,
+    points: int = 401,
+    envelope: float | None = None,
+    progress: Callable[[int], None] | None = None,
+    blocks: range | None = None,
+) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
+    """Monte Carlo estimates of every requested component (and the envelope probability)."""
+    t0 = time.perf_counter()
+    nblocks = max(1, math.ceil(samples / BLOCK))
+    children = np.random.SeedSequence(seed).spawn(nblocks)
+    rows = [COMPONENTS.index(c) for c in components]
+    acc: list[Accumulator] = []
+    inside = 0
+    done = 0
+    for b in blocks if blocks is not None else range(nblocks):
+        size = min(BLOCK, samples - b * BLOCK)
+        y, _ = draw_block(robot, ws, model, np.random.default_rng(children[b]), BLOCK, linear)
+        y = y[:size]
+        if not acc:
+            for r in rows:
+                m, s = float(y[:, r].mean()), float(y[:, r].std())
+                s = s if s > 0 else max(abs(m) * 1e-9, 1e-15)
+                acc.append(Accumulator(m, m - 12 * s, m + 12 * s))
+        for a, r in zip(acc, rows, strict=True):
+            a.add(y[:, r])
+        if envelope is not None:
+            inside += int(np.count_nonzero(np.einsum("ij,ij->i", y[:, :3], y[:, :3]) <= envelope**2))
+        done += size
+        if progress is not None:
+            progress(size)
+    results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
+    env = None
+    if envelope is not None:
+        p = inside / done
+        env = Envelope(envelope, p, standard_error=math.sqrt(max(p * (1 - p), 1.0 / done) / done))
+    info = {"seconds": time.perf_counter() - t0, "samples": done, "seed": seed, "linear": linear}
+    return results, env, info

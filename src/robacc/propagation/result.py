@@ -1,0 +1,167 @@
+"""Results of propagation: per component a density on a grid with its cdf, quantiles and moments.
+
+Units are SI (m, rad) inside; :meth:`Result.summary` converts to the study's units.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.interpolate import PchipInterpolator
+
+from robacc.units import Units
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["ComponentResult", "Envelope", "Result"]
+
+
+@dataclass(frozen=True)
+class ComponentResult:
+    """The distribution of one end-effector error component.
+
+    Attributes
+    ----------
+    name : str
+        dX, dY, dZ (m) or deltaX, deltaY, deltaZ (rad).
+    x : array, shape (N,)
+        Equally spaced grid covering the support (or mean +- 8 std where it is unbounded).
+    pdf : array, shape (N,)
+        Density at ``x``: for the exact method, the average of the density over the cell
+        [x - dx/2, x + dx/2] (so an integrable singularity gives a finite value, and
+        sum(pdf) * dx is the probability on the grid); for Monte Carlo, a histogram on the same cells.
+    mean, std, skewness, kurtosis : float
+        Moments; kurtosis is Pearson's (3 for a normal distribution).
+    edges, cdf_edges : array, shape (L + 1,)
+        The cdf at the edges of a fine internal lattice, from which :meth:`cdf` and :meth:`ppf`
+        interpolate.
+    error : dict
+        The method's own error estimates (see the method's documentation), absolute, SI units.
+    """
+
+    name: str
+    x: FloatArray
+    pdf: FloatArray
+    mean: float
+    std: float
+    skewness: float
+    kurtosis: float
+    edges: FloatArray
+    cdf_edges: FloatArray
+    error: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def dx(self) -> float:
+        return float(self.x[1] - self.x[0]) if self.x.size > 1 else 0.0
+
+    @cached_property
+    def _monotone(self) -> tuple[FloatArray, FloatArray]:
+        """Edges and cdf values with flat stretches (no mass) reduced to their first edge."""
+        c = np.maximum.accumulate(np.clip(self.cdf_edges, 0.0, 1.0))
+        keep = np.concatenate([[True], np.diff(c) > 0])
+        return self.edges[keep], c[keep]
+
+    @cached_property
+    def _cdf_interp(self) -> PchipInterpolator:
+        e, c = self._monotone
+        return PchipInterpolator(e, c, extrapolate=False)
+
+    @cached_property
+    def _ppf_interp(self) -> PchipInterpolator:
+        e, c = self._monotone
+        return PchipInterpolator(c, e, extrapolate=False)
+
+    def cdf(self, x: ArrayLike) -> FloatArray:
+        """P(Y <= x): the cdf is exact at the lattice edges, monotone-cubic (PCHIP) between them."""
+        xa = np.asarray(x, dtype=float)
+        e, c = self._monotone
+        if e.size < 2:
+            return (xa >= e[0]).astype(float)
+        out = self._cdf_interp(np.clip(xa, e[0], e[-1]))
+        return np.where(xa < e[0], 0.0, np.where(xa > e[-1], 1.0, out))
+
+    def ppf(self, p: ArrayLike) -> FloatArray:
+        """Quantiles: the inverse of :meth:`cdf` (PCHIP through the edges, exact there)."""
+        pa = np.asarray(p, dtype=float)
+        e, c = self._monotone
+        if e.size < 2:
+            return np.full(pa.shape, e[0])
+        return np.asarray(self._ppf_interp(np.clip(pa, c[0], c[-1])))
+
+    def quantiles(self, ps: ArrayLike) -> dict[float, float]:
+        ps = np.atleast_1d(np.asarray(ps, dtype=float))
+        return {float(p): float(v) for p, v in zip(ps, self.ppf(ps), strict=True)}
+
+    def pdf_at(self, x: ArrayLike) -> FloatArray:
+        """The cell-averaged density interpolated linearly to other points."""
+        return np.interp(np.asarray(x, dtype=float), self.x, self.pdf, left=0.0, right=0.0)
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """P(|dP| <= radius), |dP| the length of the position error; ``error`` its estimated error."""
+
+    radius: float
+    probability: float
+    error: float = 0.0
+    standard_error: float | None = None
+
+
+@dataclass(frozen=True)
+class Result:
+    """The answer of one propagation method for a study."""
+
+    method: str
+    components: dict[str, ComponentResult]
+    envelope: Envelope | None = None
+    units: Units = field(default_factory=Units)
+    quantile_levels: tuple[float, ...] = (0.00135, 0.5, 0.99865)
+    info: dict[str, Any] = field(default_factory=dict)
+    twin: Result | None = None
+
+    def __getitem__(self, name: str) -> ComponentResult:
+        return self.components[name]
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary --json`` object of the spec, in the study's units."""
+        out: dict[str, Any] = {"components": {}}
+        for name, c in self.components.items():
+            s = self.units.scale(Units.kind_of_component(name))
+            out["components"][name] = {
+                "mean": c.mean / s,
+                "std": c.std / s,
+                "quantiles": {_level(p): v / s for p, v in c.quantiles(self.quantile_levels).items()},
+            }
+        if self.envelope is not None:
+            out["envelope"] = {
+                "radius": self.envelope.radius / self.units.scale("length"),
+                "probability": self.envelope.probability,
+            }
+        return out
+
+    def comparison(self) -> dict[str, dict[str, float]]:
+        """Against the Gaussian twin: KS distance and the ratio of tail quantiles (exact / Gaussian)."""
+        if self.twin is None:
+            return {}
+        out = {}
+        lo, hi = min(self.quantile_levels), max(self.quantile_levels)
+        for name, c in self.components.items():
+            g = self.twin.components[name]
+            grid = np.union1d(c.edges, g.edges)
+            ks = float(np.max(np.abs(c.cdf(grid) - g.cdf(grid))))
+            ratio = {}
+            for p in (lo, hi):
+                qe, qg = float(c.ppf(p)), float(g.ppf(p))
+                ratio[_level(p)] = (qe - c.mean) / (qg - g.mean) if qg != g.mean else math.nan
+            out[name] = {"ks": ks, **{f"tail_ratio_{k}": v for k, v in ratio.items()}}
+        return out
+
+
+def _level(p: float) -> str:
+    """The JSON key of a quantile level, as the user wrote it (0.00135, 0.5, ...)."""
+    return f"{p:.10g}"

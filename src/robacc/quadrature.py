@@ -1,0 +1,178 @@
+"""Nodes and weights for averaging over a random configuration: E_q[g(q)] = sum_m w_m g(q_m).
+
+The configuration is uniform over a box of joint values with restrictions, and the error model may
+switch distributions at region boundaries (thesis 3.3, eq 3.34). Both are conditions on wrapped sums
+of joint angles, so the integrand is smooth between hyperplanes sum_{j in S} q_j = c + 2 pi m.
+
+- :func:`gauss_nodes` (up to about three free joints): nested Gauss-Legendre. Joint j is integrated
+  with the joints before it fixed; every condition whose last joint is j then puts a breakpoint at a
+  known q_j, so each piece is smooth and Gauss-Legendre converges fast. Conditions whose last joint is
+  later are integrated out deeper and leave the outer integrands continuous.
+- :func:`sobol_nodes` (more joints): scrambled Sobol points (randomized quasi-Monte Carlo), restrictions
+  by rejection, equal weights.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.stats import qmc
+
+from robacc.workspace import Workspace, wrap_angle
+
+__all__ = ["Boundary", "ConfigurationNodes", "configuration_nodes", "gauss_nodes", "sobol_nodes"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Where an integrand may jump: wrap(sum q[joints]) crossing any of ``values`` (rad)."""
+
+    joints: tuple[int, ...]
+    values: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ConfigurationNodes:
+    """q, shape (M, n), and weights, shape (M,), summing to one; ``kind`` says which rule made them."""
+
+    q: FloatArray
+    weights: FloatArray
+    kind: str
+
+    @property
+    def size(self) -> int:
+        return int(self.weights.size)
+
+
+def configuration_nodes(
+    ws: Workspace,
+    boundaries: Sequence[Boundary] = (),
+    *,
+    order: int | None = None,
+    points: int | None = None,
+    seed: int = 0,
+) -> ConfigurationNodes:
+    """The default rule for a workspace: one node, nested Gauss-Legendre, or scrambled Sobol."""
+    if ws.q is not None:
+        return ConfigurationNodes(ws.q[None, :].copy(), np.ones(1), "fixed")
+    assert ws.ranges is not None
+    free = int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
+    if free <= 3:
+        return gauss_nodes(ws, boundaries, order=order or (24 if free <= 2 else 12))
+    return sobol_nodes(ws, points=points or 2**13, seed=seed)
+
+
+def _legendre(order: int) -> tuple[FloatArray, FloatArray]:
+    x, w = np.polynomial.legendre.leggauss(order)
+    return x, w
+
+
+def _vertex_breakpoints(
+    rest: list[int], lo: FloatArray, hi: FloatArray, conditions: list[tuple[tuple[int, ...], tuple[float, ...]]],
+    outer: FloatArray,
+) -> FloatArray:
+    """q_j coordinates (j = rest[0]) of every vertex, inside the box, of the arrangement formed in the
+    remaining variables ``rest`` by the box faces and the hyperplanes sum_{S & rest} q = v + 2 pi m - c,
+    c the outer joints' part of the sum. These are exactly where the integral over the later joints
+    stops being smooth in q_j."""
+    dim = len(rest)
+    pos = {k: i for i, k in enumerate(rest)}
+    rows, rhs = [], []
+    for k in rest:
+        for v in (lo[k], hi[k]):
+            e = np.zeros(dim)
+            e[pos[k]] = 1.0
+            rows.append(e)
+            rhs.append(v)
+    for joints, values in conditions:
+        inner = [k for k in joints if k in pos]
+        if not inner:
+            continue
+        c = float(sum(outer[k] for k in joints if k not in pos))
+        a = np.zeros(dim)
+        a[[pos[k] for k in inner]] = 1.0
+        smin, smax = float(sum(lo[k] for k in inner)), float(sum(hi[k] for k in inner))
+        for v in (*values, -math.pi):
+            m_lo = math.floor((smin + c - v) / (2 * math.pi)) - 1
+            m_hi = math.ceil((smax + c - v) / (2 * math.pi)) + 1
+            for m in range(m_lo, m_hi + 1):
+                b = v + 2 * math.pi * m - c
+                if smin - 1e-12 <= b <= smax + 1e-12:
+                    rows.append(a)
+                    rhs.append(b)
+    a_all, b_all = np.array(rows), np.array(rhs)
+    if dim == 1:
+        return np.unique(b_all)
+    combos = np.array(list(itertools.combinations(range(len(rows)), dim)))
+    mats = a_all[combos]  # (C, dim, dim)
+    det = np.linalg.det(mats)
+    ok = np.abs(det) > 0.5  # patterns are 0/1 rows: independent ones have |det| >= 1
+    x = np.linalg.solve(mats[ok], b_all[combos[ok]][..., None])[..., 0]
+    lo_r, hi_r = lo[rest], hi[rest]
+    inside = np.all((x >= lo_r - 1e-12) & (x <= hi_r + 1e-12), axis=1)
+    return np.unique(x[inside, 0])
+
+
+def gauss_nodes(ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: int = 10) -> ConfigurationNodes:
+    """Nested Gauss-Legendre with exact breakpoints, ``order`` points per pi radians of each piece.
+
+    At each level the breakpoints of q_j are the projections of the arrangement's vertices (see
+    :func:`_vertex_breakpoints`), so every piece is smooth; a piece gets max(3, order * width / pi)
+    points.
+    """
+    assert ws.ranges is not None
+    n = ws.n
+    lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
+    conditions = [(b.joints, tuple(b.values)) for b in boundaries]
+    conditions += [(r.joints, (r.lo, r.hi)) for r in ws.restrictions]
+    free = [j for j in range(n) if hi[j] > lo[j]]
+    q = np.tile(np.where(hi > lo, 0.0, lo), (1, 1))
+    w = np.ones(1)
+    for level, j in enumerate(free):
+        rest = free[level:]
+        qs, ws_ = [], []
+        for p in range(q.shape[0]):  # each partial node (outer joints fixed) has its own breakpoints
+            cuts = _vertex_breakpoints(rest, lo, hi, conditions, q[p])
+            cuts = np.clip(cuts, lo[j], hi[j])
+            cuts = np.unique(np.concatenate([[lo[j], hi[j]], cuts]))
+            a, b = cuts[:-1], cuts[1:]
+            mid = 0.5 * (a + b)
+            keep = (b - a) > 1e-14
+            for r in ws.restrictions:
+                if max(r.joints) == j:
+                    c = float(sum(q[p, k] for k in r.joints if k != j))
+                    s_ = wrap_angle(c + mid)
+                    keep &= (s_ >= r.lo) & (s_ < r.hi)
+            for a_i, b_i in zip(a[keep], b[keep], strict=True):
+                count = max(3, math.ceil(order * (b_i - a_i) / math.pi))
+                x, wt = _legendre(count)
+                half = 0.5 * (b_i - a_i)
+                block = np.repeat(q[p : p + 1], count, axis=0)
+                block[:, j] = 0.5 * (a_i + b_i) + half * x
+                qs.append(block)
+                ws_.append(w[p] * half * wt)
+        if not qs:
+            from robacc.exceptions import InputError
+
+            raise InputError("the restrictions leave no configurations in the ranges", key="configuration.restrict")
+        q, w = np.concatenate(qs), np.concatenate(ws_)
+    return ConfigurationNodes(q, w / w.sum(), f"gauss-legendre, {order} points per pi rad, exact breakpoints")
+
+
+def sobol_nodes(ws: Workspace, *, points: int = 2**13, seed: int = 0) -> ConfigurationNodes:
+    """``points`` scrambled Sobol configurations inside the restricted box (restrictions by rejection)."""
+    assert ws.ranges is not None
+    lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
+    acc = max(ws.acceptance(np.random.default_rng(seed), 50_000), 1e-3)
+    m = int(math.ceil(math.log2(points / acc)))
+    u = qmc.Sobol(d=ws.n, scramble=True, seed=seed).random_base2(m)
+    q = lo + (hi - lo) * u
+    q = q[ws.contains(q)]
+    return ConfigurationNodes(q, np.full(q.shape[0], 1.0 / q.shape[0]), f"scrambled Sobol ({q.shape[0]} points)")

@@ -1,0 +1,1 @@
+"""Writing results: CSV and JSON files (atomically), and figures."""

@@ -1,0 +1,113 @@
+"""``robacc run``: one study, every output — summary.json, a CSV and a figure per component."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robacc.propagation import Result, propagate
+from robacc.report.files import csv_text, json_text, write_atomic
+from robacc.report.plots import component_figure
+from robacc.study import Study
+from robacc.units import Units
+
+
+def full_summary(result: Result, check: Result | None = None) -> dict[str, Any]:
+    """The spec's summary object, extended with the Gaussian twin, the comparison and the accuracy."""
+    out = result.summary()
+    out["method"] = result.method
+    if result.twin is not None:
+        out["gaussian"] = result.twin.summary()["components"]
+        out["comparison"] = result.comparison()
+    out["accuracy"] = {
+        name: {k: v for k, v in c.error.items() if isinstance(v, (int, float, bool))}
+        for name, c in result.components.items()
+    }
+    if result.envelope is not None:
+        out["envelope"]["error"] = result.envelope.error
+    if check is not None:
+        out["montecarlo"] = check.summary()
+        out["montecarlo"]["samples"] = check.info["samples"]
+    out["seconds"] = result.info.get("seconds")
+    return out
+
+
+def run_study(
+    study: Study,
+    out: Path,
+    *,
+    check: int = 0,
+    points: int = 401,
+    seed: int = 0,
+    echo: Callable[[str], None] = print,
+) -> dict[str, Path]:
+    """Propagate ``study`` exactly (with its Gaussian twin), optionally check by Monte Carlo of the
+    nonlinear kinematics, and write summary.json, COMPONENT.csv (x, exact, gaussian) and COMPONENT.png."""
+    t0 = time.perf_counter()
+    result = propagate(study, "exact", points=points, seed=seed)
+    mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points) if check else None
+    files: dict[str, Path] = {}
+    u = study.units
+    for name, comp in result.components.items():
+        scale = u.scale(Units.kind_of_component(name))
+        unit = u.of_component(name)
+        x = comp.x / scale
+        exact = comp.pdf * scale
+        assert result.twin is not None
+        gauss = result.twin[name].pdf_at(comp.x) * scale
+        files[f"{name}.csv"] = write_atomic(out / f"{name}.csv", csv_text(["x", "exact", "gaussian"], [x, exact, gauss]))
+        hist = None
+        if mc is not None:
+            m = mc[name]
+            hist = (m.x / scale, m.pdf * scale, int(mc.info["samples"]))
+        qs = {f"{100 * p:g}%": float(v) / scale for p, v in comp.quantiles([min(study.output.quantiles), max(study.output.quantiles)]).items()}
+        files[f"{name}.png"] = component_figure(
+            out / f"{name}.png", name, unit, x, exact, gauss, hist,
+            title=f"{study.robot.name}: {name}", quantiles=qs,
+        )  # fmt: skip
+    summary = full_summary(result, mc)
+    summary["seconds_total"] = time.perf_counter() - t0
+    files["summary.json"] = write_atomic(out / "summary.json", json_text(summary))
+    echo(format_table(result, mc))
+    return files
+
+
+def format_table(result: Result, check: Result | None = None) -> str:
+    """A plain-text table of the summary, in the study's units."""
+    s = result.summary()
+    g = result.twin.summary()["components"] if result.twin is not None else {}
+    m = check.summary()["components"] if check is not None else {}
+    levels = list(next(iter(s["components"].values()))["quantiles"])
+    lines = []
+    head = f"{'component':<9} {'unit':<4} {'method':<10} {'mean':>11} {'std':>11} " + " ".join(f"{'q' + lv:>11}" for lv in levels)
+    lines.append(head)
+    for name, c in s["components"].items():
+        unit = result.units.of_component(name)
+        for label, src in (("exact", c), ("gaussian", g.get(name)), ("montecarlo", m.get(name))):
+            if src is None:
+                continue
+            qs = " ".join(f"{src['quantiles'][lv]:>11.5g}" for lv in levels)
+            lines.append(f"{name if label == 'exact' else '':<9} {unit if label == 'exact' else '':<4} {label:<10} "
+                         f"{src['mean']:>11.5g} {src['std']:>11.5g} {qs}")  # fmt: skip
+    if result.envelope is not None:
+        r = s["envelope"]["radius"]
+        lines.append(f"P(|dP| <= {r:g} {result.units.length}) = {result.envelope.probability:.6f} (exact)"
+                     + (f", {check.envelope.probability:.6f} +- {check.envelope.standard_error:.1g} (Monte Carlo)"
+                        if check is not None and check.envelope is not None else ""))  # fmt: skip
+    comp = result.comparison()
+    if comp:
+        lines.append("exact vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items()))
+    return "\n".join(lines)
+
+
+def pdf_csv(result: Result, name: str, units: Units) -> str:
+    """The spec's ``robacc pdf`` CSV: header x,pdf, in the study's units."""
+    comp = result[name]
+    scale = units.scale(Units.kind_of_component(name))
+    return csv_text(["x", "pdf"], [comp.x / scale, comp.pdf * scale])
+
+
