@@ -89,8 +89,86 @@ def test_real_process_exit_status_and_no_traceback(tmp_path: Path) -> None:
     assert str(robot) in proc.stderr and "robot.link[1].joint = 'ball'" in proc.stderr
 
 
-def test_demo_writes_figures(tmp_path: Path) -> None:
-    code, out, _ = run("demo", "--out", str(tmp_path / "d"))
-    assert code == 0, out
-    assert (tmp_path / "d" / "linearization.png").stat().st_size > 10_000
-    assert "(error size)^2.0" in out
+def test_demo_runs_the_builtin_study(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "d"
+    code, text, _ = run("demo", "--out", str(out), "--check", "20000")
+    assert code == 0, text
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["components"]) == {"dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"}
+    assert 0 < summary["envelope"]["probability"] <= 1
+    for name in summary["components"]:
+        assert (out / f"{name}.png").stat().st_size > 10_000
+        header = (out / f"{name}.csv").read_text().splitlines()[0]
+        assert header == "x,exact,gaussian"
+    assert "P(|dP| <= 0.5 mm)" in text
+
+
+SPEC = Path(__file__).parent / "fixtures" / "spec"
+
+
+def test_pdf_csv_contract(tmp_path: Path) -> None:
+    out = tmp_path / "dx.csv"
+    code, _, err = run("pdf", str(SPEC / "fixed_pose.toml"), "--component", "dX", "--out", str(out))
+    assert code == 0, err
+    lines = out.read_text().splitlines()
+    assert lines[0] == "x,pdf" and len(lines) == 1 + 201
+    x, f = np.loadtxt(out, delimiter=",", skiprows=1).T
+    assert np.all(f >= 0)
+    assert float(np.sum(f) * (x[1] - x[0])) == pytest.approx(1.0, abs=1e-9)  # cell averages
+    # in the study's units (mm): the std of dX is about 2.1 mm
+    mean = float(np.sum(x * f) / np.sum(f))
+    assert float(np.sqrt(np.sum((x - mean) ** 2 * f) / np.sum(f))) == pytest.approx(2.14, rel=0.02)
+    code, text, _ = run(
+        "pdf", str(SPEC / "fixed_pose.toml"), "--component", "dZ", "--points", "51", "--method", "gaussian"
+    )
+    assert code == 0 and len(text.splitlines()) == 52
+
+
+def test_summary_json_contract() -> None:
+    import json
+
+    code, text, err = run("summary", str(SPEC / "fixed_pose.toml"), "--json")
+    assert code == 0, err
+    obj = json.loads(text)
+    assert set(obj) == {"components", "envelope"}
+    dx = obj["components"]["dX"]
+    assert set(dx) == {"mean", "std", "quantiles"}
+    assert set(dx["quantiles"]) == {"0.00135", "0.5", "0.99865"}
+    assert obj["envelope"]["radius"] == pytest.approx(0.5)
+    assert 0 < obj["envelope"]["probability"] < 1
+    code, text, _ = run(
+        "summary", str(SPEC / "regions.toml"), "--json", "--method", "montecarlo", "--samples", "20000"
+    )
+    obj = json.loads(text)
+    assert "envelope" not in obj and set(obj["components"]) == {
+        "dX",
+        "dY",
+        "dZ",
+        "deltaX",
+        "deltaY",
+        "deltaZ",
+    }
+
+
+def test_run_writes_everything(tmp_path: Path) -> None:
+    out = tmp_path / "r"
+    code, text, err = run("run", str(SPEC / "robot_file.toml"), "--out", str(out), "--check", "20000")
+    assert code == 0, err
+    for name in ("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"):
+        assert (out / f"{name}.csv").exists() and (out / f"{name}.png").exists()
+    assert not list(out.glob(".*part*"))  # no temporary files left behind
+
+
+def test_propagation_commands_reject_bad_studies(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[robot]\nmodel = "thesis1dof"\n[configuration]\nq = [200]\n')
+    for args in (
+        ["pdf", str(bad), "--component", "dX"],
+        ["summary", str(bad), "--json"],
+        ["run", str(bad), "--out", str(tmp_path / "o")],
+    ):
+        code, out, err = run(*args)
+        assert code == 2 and "configuration.q = [200]" in err and "Traceback" not in err + out
+    assert not (tmp_path / "o").exists()

@@ -218,7 +218,9 @@ def _phi(tables, h, mu, ti, t):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf_kernel(w, weights, coef, table_of, tables, h, mu, subtract, node_mu, node_var, out):  # pragma: no cover
+def mixture_cf_kernel(
+    w, weights, coef, table_of, tables, h, mu, subtract, node_mu, node_var, out
+):  # pragma: no cover
     """out[f] = sum_m weights[m] (prod_k phi_{table_of[m,k]}(coef[m,k] w[f]) - [subtract[m]] normal_m(w[f])).
 
     Arrays: w (F,), weights (M,), coef (M, K), table_of (M, K) int, tables (T, L) complex,

@@ -225,20 +225,28 @@ METHOD = click.option(
     "--method", type=click.Choice(["exact", "gaussian", "montecarlo"]), default="exact", show_default=True,
     help="exact: first-order model, no sampling error; gaussian: Wu's normal model; montecarlo: nonlinear",
 )  # fmt: skip
-SAMPLES = click.option("--samples", type=click.IntRange(min=2), default=1_000_000, show_default=True, help="Monte Carlo samples")
+SAMPLES = click.option(
+    "--samples", type=click.IntRange(min=2), default=1_000_000, show_default=True, help="Monte Carlo samples"
+)
 SEED = click.option("--seed", type=int, default=0, show_default=True, help="random seed (Monte Carlo, QMC)")
 
 
 @main.command("pdf")
 @click.argument("study", type=click.Path(dir_okay=False))
-@click.option("--component", required=True, type=click.Choice(["dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"]))
+@click.option(
+    "--component", required=True, type=click.Choice(["dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"])
+)
 @METHOD
 @click.option("--points", type=click.IntRange(min=3), default=201, show_default=True)
-@click.option("--out", "out_file", type=click.Path(dir_okay=False), default=None, help="CSV file (default: stdout)")
+@click.option(
+    "--out", "out_file", type=click.Path(dir_okay=False), default=None, help="CSV file (default: stdout)"
+)
 @SAMPLES
 @SEED
 @_user_errors
-def pdf_cmd(study: str, component: str, method: str, points: int, out_file: str | None, samples: int, seed: int) -> None:
+def pdf_cmd(
+    study: str, component: str, method: str, points: int, out_file: str | None, samples: int, seed: int
+) -> None:
     """The density of one COMPONENT of STUDY as CSV (x,pdf) in the study's units."""
     from robacc.propagation import propagate
     from robacc.report.files import write_atomic
@@ -276,7 +284,9 @@ def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int)
 @main.command("run")
 @click.argument("study", type=click.Path(dir_okay=False))
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
-@click.option("--check", type=click.IntRange(min=0), default=0, help="also run N nonlinear Monte Carlo samples")
+@click.option(
+    "--check", type=click.IntRange(min=0), default=0, help="also run N nonlinear Monte Carlo samples"
+)
 @click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
 @SEED
 @_user_errors
@@ -285,7 +295,9 @@ def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int) -> Non
     from robacc.report.run import run_study
     from robacc.study import load_study
 
-    files = run_study(load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo)
+    files = run_study(
+        load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo
+    )
     click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
 
 
@@ -304,7 +316,9 @@ def demo_cmd(out_dir: str, check: int) -> None:
     study = load_study(str(path))
     click.echo(f"study: {path}\n{study.describe()}\n")
     written = run_study(study, Path(out_dir), check=check, echo=click.echo)
-    click.echo(f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (summary.json, a CSV and a PNG per component)")
+    click.echo(
+        f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (summary.json, a CSV and a PNG per component)"
+    )
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -231,7 +231,7 @@ class _Scipy(Distribution):
         return self._frozen.rvs(size=size, random_state=rng)
 
     def _cumulants(self) -> tuple[float, float, float, float]:
-        m, v, skew, exkurt = (float(x) for x in self._frozen.stats(moments="mvsk"))
+        _m, v, skew, exkurt = (float(x) for x in self._frozen.stats(moments="mvsk"))
         return (self.mean(), self.var(), skew * v**1.5, exkurt * v * v)
 
 
@@ -354,7 +354,9 @@ class Beta(_Scipy):
         z = np.abs(flat) * width
         far = z > _beta_asymptotic_threshold(self.r, self.s)
         if np.any(far):
-            out[far] = _beta_cf_asymptotic(flat[far] * width, self.r, self.s) * np.exp(1j * flat[far] * self.lo)
+            out[far] = _beta_cf_asymptotic(flat[far] * width, self.r, self.s) * np.exp(
+                1j * flat[far] * self.lo
+            )
         near = np.flatnonzero(~far)
         # Gauss-Jacobi in chunks of increasing |w|, each with the node count its own largest |w| needs.
         order = near[np.argsort(z[near])]

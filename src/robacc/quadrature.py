@@ -65,8 +65,14 @@ def configuration_nodes(
     assert ws.ranges is not None
     free = int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
     if free <= 3:
-        return gauss_nodes(ws, boundaries, order=order or (24 if free <= 2 else 12))
+        return gauss_nodes(ws, boundaries, order=order or default_order(free))
     return sobol_nodes(ws, points=points or 2**13, seed=seed)
+
+
+def default_order(free: int) -> int:
+    """Gauss-Legendre points per pi radians for ``free`` random joints: dense in one dimension, where
+    nodes are cheap and the density of a mixture of sharp conditionals needs them; sparser above."""
+    return {1: 8192, 2: 96}.get(free, 12)
 
 
 def _legendre(order: int) -> tuple[FloatArray, FloatArray]:
@@ -75,7 +81,10 @@ def _legendre(order: int) -> tuple[FloatArray, FloatArray]:
 
 
 def _vertex_breakpoints(
-    rest: list[int], lo: FloatArray, hi: FloatArray, conditions: list[tuple[tuple[int, ...], tuple[float, ...]]],
+    rest: list[int],
+    lo: FloatArray,
+    hi: FloatArray,
+    conditions: list[tuple[tuple[int, ...], tuple[float, ...]]],
     outer: FloatArray,
 ) -> FloatArray:
     """q_j coordinates (j = rest[0]) of every vertex, inside the box, of the arrangement formed in the
@@ -161,7 +170,9 @@ def gauss_nodes(ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: in
         if not qs:
             from robacc.exceptions import InputError
 
-            raise InputError("the restrictions leave no configurations in the ranges", key="configuration.restrict")
+            raise InputError(
+                "the restrictions leave no configurations in the ranges", key="configuration.restrict"
+            )
         q, w = np.concatenate(qs), np.concatenate(ws_)
     return ConfigurationNodes(q, w / w.sum(), f"gauss-legendre, {order} points per pi rad, exact breakpoints")
 
@@ -171,8 +182,10 @@ def sobol_nodes(ws: Workspace, *, points: int = 2**13, seed: int = 0) -> Configu
     assert ws.ranges is not None
     lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
     acc = max(ws.acceptance(np.random.default_rng(seed), 50_000), 1e-3)
-    m = int(math.ceil(math.log2(points / acc)))
+    m = math.ceil(math.log2(points / acc))
     u = qmc.Sobol(d=ws.n, scramble=True, seed=seed).random_base2(m)
     q = lo + (hi - lo) * u
     q = q[ws.contains(q)]
-    return ConfigurationNodes(q, np.full(q.shape[0], 1.0 / q.shape[0]), f"scrambled Sobol ({q.shape[0]} points)")
+    return ConfigurationNodes(
+        q, np.full(q.shape[0], 1.0 / q.shape[0]), f"scrambled Sobol ({q.shape[0]} points)"
+    )

@@ -17,7 +17,7 @@ from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
 from robacc.propagation.montecarlo import propagate_montecarlo
 from robacc.propagation.result import ComponentResult, Envelope, Result
-from robacc.quadrature import Boundary, configuration_nodes
+from robacc.quadrature import Boundary, configuration_nodes, default_order
 from robacc.study import Study
 
 __all__ = ["METHODS", "ComponentResult", "Envelope", "Result", "propagate"]
@@ -114,5 +114,4 @@ def propagate(
 
 
 def _default_order(ws: Any) -> int:
-    free = int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
-    return 24 if free <= 2 else 12
+    return default_order(int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0])))

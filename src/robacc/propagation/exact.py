@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -52,7 +53,13 @@ ComplexArray = NDArray[np.complex128]
 #: internal lattice cells per output cell (odd, so output cell centres are lattice cell centres)
 SUBCELLS = 1
 #: a node is narrow when its conditional std is below this many lattice cells
-NARROW = 4.0
+NARROW = 1.0
+#: the largest characteristic-function table (entries), which bounds the frequencies used
+TABLE_CAP = 1 << 22
+
+
+class AccuracyWarning(UserWarning):
+    """A requested accuracy could not be reached; the result carries its error estimate."""
 
 
 @dataclass
@@ -73,8 +80,10 @@ class LinearCombination:
         """jac_rows (M, R, 5n): R rows of the error Jacobian at each node (R = 1 for a component)."""
         active = model.active
         coef = jac_rows[:, :, active] if jac_rows.ndim == 3 else jac_rows[:, active]
-        which = np.stack([model.assign(k, nodes.q) for k in active], axis=-1) if active else np.zeros(
-            (nodes.size, 0), dtype=np.intp
+        which = (
+            np.stack([model.assign(k, nodes.q) for k in active], axis=-1)
+            if active
+            else np.zeros((nodes.size, 0), dtype=np.intp)
         )
         return cls(nodes.weights, coef, which, [model.choices(k) for k in active])
 
@@ -100,6 +109,23 @@ class LinearCombination:
             lo += np.minimum(a, b)
             hi += np.maximum(a, b)
         return float(lo.min()), float(hi.max())
+
+    def dominant_term(self, kap: FloatArray) -> tuple[NDArray[np.intp], FloatArray, FloatArray]:
+        """Per node: the term with the largest variance, and the mean and variance of all the others."""
+        m = self.weights.size
+        if not self.dists:
+            return np.zeros(m, dtype=np.intp), np.zeros(m), np.zeros(m)
+        var_k = np.zeros(self.coef.shape)
+        mean_k = np.zeros(self.coef.shape)
+        for k, choices in enumerate(self.dists):
+            kk = np.array([d.cumulants()[:2] for d in choices])[self.which[:, k]]
+            mean_k[:, k] = self.coef[:, k] * kk[:, 0]
+            var_k[:, k] = self.coef[:, k] ** 2 * kk[:, 1]
+        dom = np.argmax(var_k, axis=1)
+        rows = np.arange(m)
+        rest_var = np.maximum(kap[:, 1] - var_k[rows, dom], 0.0)
+        rest_mu = kap[:, 0] - mean_k[rows, dom]
+        return dom, rest_mu, rest_var
 
     def subset(self, mask: NDArray[np.bool_]) -> LinearCombination:
         """The nodes where ``mask`` holds, keeping their (unnormalized) weights."""
@@ -151,8 +177,54 @@ def _normal_cells(
         cdf = np.where(pos, special.ndtr(z), (edges[None, :] >= m).astype(float))
         if k3 is not None:
             gamma = np.where(pos[:, 0], k3[s : s + step] / np.where(pos[:, 0], d[:, 0], 1.0) ** 3, 0.0)
-            cdf = cdf - np.where(pos, np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi) * (z * z - 1), 0.0) * gamma[:, None] / 6
+            cdf = (
+                cdf
+                - np.where(pos, np.exp(-0.5 * z * z) / math.sqrt(2 * math.pi) * (z * z - 1), 0.0)
+                * gamma[:, None]
+                / 6
+            )
         out += w @ np.diff(cdf, axis=1)
+    return out
+
+
+def _narrow_cells(
+    lin: LinearCombination,
+    narrow: NDArray[np.bool_],
+    edges: FloatArray,
+    kap: FloatArray,
+    dominant: NDArray[np.intp],
+    rest_mu: FloatArray,
+    rest_var: FloatArray,
+    width: float,
+) -> FloatArray:
+    """Cell probabilities of the closed-form nodes. Where the terms other than the dominant one spread
+    less than ``width`` (a cell), the dominant input's own cdf, scaled and shifted by the others' mean
+    (exact for a single term; the others' spread, below a cell, is neglected); where every term is
+    that small, the normal with the Edgeworth skewness term."""
+    out = np.zeros(edges.size - 1)
+    dominated = narrow & (np.sqrt(rest_var) < width)
+    several = narrow & ~dominated
+    if several.any():
+        out += _normal_cells(
+            edges,
+            kap[several, 0],
+            np.sqrt(np.maximum(kap[several, 1], 0)),
+            lin.weights[several],
+            kap[several, 2],
+        )
+    step = max(1, 2_000_000 // edges.size)
+    for k, choices in enumerate(lin.dists):
+        for ci, dist in enumerate(choices):
+            rows = np.flatnonzero(dominated & (dominant == k) & (lin.which[:, k] == ci))
+            for s0 in range(0, rows.size, step):
+                r = rows[s0 : s0 + step]
+                c = lin.coef[r, k][:, None]
+                zero = c == 0
+                u = dist.cdf((edges[None, :] - rest_mu[r, None]) / np.where(zero, 1.0, c))
+                cdf = np.where(
+                    zero, (edges[None, :] >= rest_mu[r, None]).astype(float), np.where(c > 0, u, 1.0 - u)
+                )
+                out += lin.weights[r] @ np.diff(cdf, axis=1)
     return out
 
 
@@ -161,13 +233,13 @@ def density(
     name: str,
     points: int = 401,
     rtol: float = 1e-7,
-    max_frequencies: int = 2**22,
+    max_frequencies: int = 2**18,
     coarse: LinearCombination | None = None,
 ) -> ComponentResult:
     """The exact density of one component on ``points`` grid points (see the module docstring)."""
     kap = lin.node_cumulants()
     mean, sd, skew, kurt = mixture_moments(kap, lin.weights)
-    mu_m, var_m = kap[:, 0], np.maximum(kap[:, 1], 0.0)
+    _mu_m, var_m = kap[:, 0], np.maximum(kap[:, 1], 0.0)
     lo_sup, hi_sup = lin.support()
     if sd == 0.0:  # every error is zero or fixed: a point mass
         width = max(abs(mean) * 1e-9, 1e-15)
@@ -182,7 +254,7 @@ def density(
     dx_out = (b - a) / (points - 1)
     dx = dx_out / SUBCELLS
     n_grid = points * SUBCELLS
-    margin = int(math.ceil(0.25 * n_grid))
+    margin = math.ceil(0.25 * n_grid)
     size = fft.next_fast_len(n_grid + 2 * margin)
     x0 = a - (margin + SUBCELLS // 2) * dx  # centre of lattice cell 0; output cell i = lattice cells
     period = size * dx  # margin + i*S .. margin + i*S + S - 1
@@ -190,19 +262,31 @@ def density(
     # of zero mass, mean and variance much narrower than a cell, whose cf decays only at w ~ 1/sigma_m;
     # they leave the series and enter in closed form (normal + Edgeworth skewness term), with a cdf
     # error below their total weight times the Edgeworth remainder.
-    narrow = np.sqrt(var_m) < NARROW * dx
+    # Single-term nodes (one nonzero coefficient) have an exactly known conditional density, the
+    # scaled input's, and join the closed-form path too: these are the nodes whose cf decays slowest.
+    dominant, rest_mu, rest_var = lin.dominant_term(kap)
+    narrow = (np.sqrt(var_m) < NARROW * dx) | (np.sqrt(rest_var) < NARROW * dx)
     wide = lin.subset(~narrow) if (~narrow).any() else None
     peak_guess = 1.0 / (sd * math.sqrt(2 * math.pi))
     tol = rtol * peak_guess  # absolute, density units
 
     dk = 2 * math.pi / period
     k_first = int(min(size // 2 + 1, max(64, math.ceil(12.0 * period / (2 * math.pi * sd)))))
+    if wide is None:
+        k_first = 1  # everything is in closed form; the series only carries its k = 0 term (zero)
+    # bounded memory: no cf table beyond TABLE_CAP entries (each table spans |t| <= h * length)
     kmax_all = max_frequencies
+    if lin.coef.size and wide is not None:
+        tables = wide.tables()
+        cmax = float(np.abs(wide.coef).max())
+        if cmax > 0:
+            kmax_all = int(min(kmax_all, TABLE_CAP * float(tables.h.min()) / (cmax * dk)))
 
     folded = np.zeros(size, dtype=np.complex128)
     k0, block, last = 0, k_first, math.inf
     converged = False
     while k0 < kmax_all:
+        block = max(1, min(block, kmax_all - k0))
         k = np.arange(k0, k0 + block)
         w = k * dk
         phi = wide.cf(w) if wide is not None else np.zeros(w.shape, dtype=np.complex128)
@@ -215,10 +299,17 @@ def density(
             converged = True
             break
         block = k_first if k0 < 8 * k_first else k0  # then double
+    if not converged:
+        warnings.warn(
+            f"{name}: the frequency series did not reach its tolerance within {k0} terms; the density's "
+            f"estimated truncation error is {last:.3g} (peak about {peak_guess:.3g}); see result.error",
+            AccuracyWarning,
+            stacklevel=3,
+        )
     cells = np.real(fft.fft(folded)) / period
     if narrow.any():
         edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
-        cells += _normal_cells(edges_lat, mu_m[narrow], np.sqrt(var_m[narrow]), lin.weights[narrow], kap[narrow, 2]) / dx
+        cells += _narrow_cells(lin, narrow, edges_lat, kap, dominant, rest_mu, rest_var, NARROW * dx) / dx
 
     config_err = 0.0
     if coarse is not None:
@@ -261,7 +352,12 @@ def _ball_transform(r: float, wn: FloatArray) -> FloatArray:
 
 
 def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1e-6) -> Envelope:
-    """P(|y| <= radius) for the 3-vector y = coef[m] e (coef (M, 3, K)), by a 3D Parseval sum."""
+    """P(|y| <= radius) for the 3-vector y = coef[m] e (coef (M, 3, K)), by a 3D Parseval sum.
+
+    The lattice starts where a normal of the smallest spread would have decayed, then doubles its
+    frequencies per dimension until the probability changes by less than ``atol`` (the last change is
+    reported as the error); a cf that decays slowly (one dominant uniform, say) needs the doubling.
+    """
     M = lin3.weights.size
     kap = np.zeros((M, 3, 2))
     for k, choices in enumerate(lin3.dists):
@@ -271,30 +367,41 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
         kap[:, :, 1] += c**2 * km[:, None, 1]
     mu = kap[:, :, 0]
     sd = np.sqrt(np.maximum(kap[:, :, 1], 0))
-    lo_mass = (mu - 9 * sd).min(axis=0)
-    hi_mass = (mu + 9 * sd).max(axis=0)
-    period = np.maximum(hi_mass, radius) - np.minimum(lo_mass, -radius) + 2 * radius
-    period = np.maximum(period, 1e-300)
+    period = (
+        np.maximum((mu + 9 * sd).max(axis=0), radius)
+        - np.minimum((mu - 9 * sd).min(axis=0), -radius)
+        + 2 * radius
+    )
     sig = np.maximum(sd.min(axis=0), 1e-300)
-    # frequencies until a normal of the smallest spread has decayed below atol^2
     kmax = np.ceil(math.sqrt(2 * math.log(1 / atol**2)) / sig * period / (2 * math.pi)).astype(int)
-    kmax = np.minimum(kmax, 60)
-    g = [np.arange(-kk, kk + 1) * 2 * math.pi / p for kk, p in zip(kmax, period, strict=True)]
-    wx, wy, wz = np.meshgrid(*g, indexing="ij")
-    w3 = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], axis=1)  # (F, 3)
-    half = (w3[:, 0] > 0) | ((w3[:, 0] == 0) & ((w3[:, 1] > 0) | ((w3[:, 1] == 0) & (w3[:, 2] >= 0))))
-    w3 = w3[half]
-    mult = np.where(np.all(w3 == 0, axis=1), 1.0, 2.0)
-    ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
+    kmax = np.clip(kmax, 4, 48)
     tables = lin3.tables()
     assert lin3._table_of is not None
-    phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)
-    total = float(np.real(phi @ (mult * ball)))
-    prob = total / float(np.prod(period))
-    # the last shell of frequencies, as an estimate of what was left out
-    edge = np.any(np.abs(w3) >= (np.array([gg.max() for gg in g]) - 1e-12), axis=1)
-    tail = float(np.abs(ball[edge]).sum() / np.prod(period)) * 1e-3
-    return Envelope(radius, float(min(max(prob, 0.0), 1.0)), error=tail)
+
+    def parseval(kmax: NDArray[np.int_]) -> float:
+        g = [np.arange(-kk, kk + 1) * 2 * math.pi / p for kk, p in zip(kmax, period, strict=True)]
+        wx, wy, wz = np.meshgrid(*g, indexing="ij")
+        w3 = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], axis=1)
+        half = (w3[:, 0] > 0) | ((w3[:, 0] == 0) & ((w3[:, 1] > 0) | ((w3[:, 1] == 0) & (w3[:, 2] >= 0))))
+        w3 = w3[half]
+        mult = np.where(np.all(w3 == 0, axis=1), 1.0, 2.0)
+        ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
+        phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)  # type: ignore[arg-type]
+        return float(np.real(phi @ (mult * ball))) / float(np.prod(period))
+
+    prob = parseval(kmax)
+    change = math.inf
+    while change > atol and np.prod(2 * kmax + 1) < 4_000_000:
+        kmax = kmax * 2
+        new = parseval(kmax)
+        change, prob = abs(new - prob), new
+    if change > atol:
+        warnings.warn(
+            f"envelope probability: the 3D series did not settle to {atol:g}; last change {change:.3g}",
+            AccuracyWarning,
+            stacklevel=3,
+        )
+    return Envelope(radius, float(min(max(prob, 0.0), 1.0)), error=change)
 
 
 def propagate_exact(

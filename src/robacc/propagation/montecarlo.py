@@ -36,7 +36,9 @@ BINS = 1 << 15
 
 def rotation_vectors(r: FloatArray) -> FloatArray:
     """Rotation vectors (axis times angle) of rotation matrices (..., 3, 3); stable at small angles."""
-    vee = 0.5 * np.stack([r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1)
+    vee = 0.5 * np.stack(
+        [r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1
+    )
     s = np.linalg.norm(vee, axis=-1)
     c = 0.5 * (np.trace(r, axis1=-2, axis2=-1) - 1.0)
     angle = np.arctan2(s, c)
@@ -97,7 +99,9 @@ class Accumulator:
         lo, hi = max(self.vmin, mean - 8 * sd), min(self.vmax, mean + 8 * sd)
         if not hi > lo:
             lo, hi = mean - 1e-15, mean + 1e-15
-        edges_fine = np.concatenate([[min(self.vmin, self.lo)], np.linspace(self.lo, self.hi, BINS + 1), [max(self.vmax, self.hi)]])
+        edges_fine = np.concatenate(
+            [[min(self.vmin, self.lo)], np.linspace(self.lo, self.hi, BINS + 1), [max(self.vmax, self.hi)]]
+        )
         cdf_fine = np.concatenate([[0.0], np.cumsum(self.counts) / self.n])
         # drop the zero-width under/overflow cells if empty
         keep = np.concatenate([[True], np.diff(edges_fine) > 0])
@@ -114,7 +118,9 @@ class Accumulator:
             "histogram_bin": (self.hi - self.lo) / BINS,
             "outside_histogram": int(self.counts[0] + self.counts[-1]),
         }
-        return ComponentResult(name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se})
+        return ComponentResult(
+            name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se}
+        )
 
 
 def propagate_montecarlo(

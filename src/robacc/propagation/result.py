@@ -79,7 +79,7 @@ class ComponentResult:
     def cdf(self, x: ArrayLike) -> FloatArray:
         """P(Y <= x): the cdf is exact at the lattice edges, monotone-cubic (PCHIP) between them."""
         xa = np.asarray(x, dtype=float)
-        e, c = self._monotone
+        e, _c = self._monotone
         if e.size < 2:
             return (xa >= e[0]).astype(float)
         out = self._cdf_interp(np.clip(xa, e[0], e[-1]))

@@ -27,7 +27,7 @@ def write_atomic(path: str | Path, text: str) -> Path:
     return p
 
 
-def csv_text(header: Sequence[str], columns: Iterable[Sequence[float]]) -> str:
+def csv_text(header: Sequence[str], columns: Iterable[Any]) -> str:
     """CSV with a header row; numbers with 12 significant digits."""
     rows = [",".join(header)]
     for row in zip(*columns, strict=True):

@@ -39,7 +39,9 @@ def component_figure(
         ax.plot(x, gaussian, color="C3", lw=1.5, ls="--", label="Gaussian (same mean and variance)")
     for label, value in (quantiles or {}).items():
         ax.axvline(value, color="0.4", lw=0.8, ls=":")
-        ax.annotate(label, (value, 0), xytext=(2, 4), textcoords="offset points", fontsize=7, color="0.3", rotation=90)
+        ax.annotate(
+            label, (value, 0), xytext=(2, 4), textcoords="offset points", fontsize=7, color="0.3", rotation=90
+        )
     ax.set_xlabel(f"{name} [{unit}]")
     ax.set_ylabel(f"probability density [1/{unit}]")
     ax.set_ylim(bottom=0)

@@ -7,8 +7,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from robacc.propagation import Result, propagate
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.plots import component_figure
@@ -59,12 +57,17 @@ def run_study(
         exact = comp.pdf * scale
         assert result.twin is not None
         gauss = result.twin[name].pdf_at(comp.x) * scale
-        files[f"{name}.csv"] = write_atomic(out / f"{name}.csv", csv_text(["x", "exact", "gaussian"], [x, exact, gauss]))
+        files[f"{name}.csv"] = write_atomic(
+            out / f"{name}.csv", csv_text(["x", "exact", "gaussian"], [x, exact, gauss])
+        )
         hist = None
         if mc is not None:
             m = mc[name]
             hist = (m.x / scale, m.pdf * scale, int(mc.info["samples"]))
-        qs = {f"{100 * p:g}%": float(v) / scale for p, v in comp.quantiles([min(study.output.quantiles), max(study.output.quantiles)]).items()}
+        qs = {
+            f"{100 * p:g}%": float(v) / scale
+            for p, v in comp.quantiles([min(study.output.quantiles), max(study.output.quantiles)]).items()
+        }
         files[f"{name}.png"] = component_figure(
             out / f"{name}.png", name, unit, x, exact, gauss, hist,
             title=f"{study.robot.name}: {name}", quantiles=qs,
@@ -83,7 +86,9 @@ def format_table(result: Result, check: Result | None = None) -> str:
     m = check.summary()["components"] if check is not None else {}
     levels = list(next(iter(s["components"].values()))["quantiles"])
     lines = []
-    head = f"{'component':<9} {'unit':<4} {'method':<10} {'mean':>11} {'std':>11} " + " ".join(f"{'q' + lv:>11}" for lv in levels)
+    head = f"{'component':<9} {'unit':<4} {'method':<10} {'mean':>11} {'std':>11} " + " ".join(
+        f"{'q' + lv:>11}" for lv in levels
+    )
     lines.append(head)
     for name, c in s["components"].items():
         unit = result.units.of_component(name)
@@ -109,5 +114,3 @@ def pdf_csv(result: Result, name: str, units: Units) -> str:
     comp = result[name]
     scale = units.scale(Units.kind_of_component(name))
     return csv_text(["x", "pdf"], [comp.x / scale, comp.pdf * scale])
-
-

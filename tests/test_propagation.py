@@ -1,0 +1,264 @@
+"""The propagation engine against closed forms, the thesis' integral and Monte Carlo.
+
+Tolerances: densities are compared as cell averages (what the exact method reports) against cell
+averages of the closed form, to 1e-4 of the peak; Monte Carlo comparisons use the KS critical value
+at alpha = 1e-3, 1.95 / sqrt(n), and quantile bands from the binomial standard error.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import integrate, special, stats
+
+from robacc import models
+from robacc.distributions import Beta, Mirrored, Normal, Uniform
+from robacc.errors import ErrorModel, Region, Regions
+from robacc.propagation import propagate
+from robacc.propagation.exact import LinearCombination, density
+from robacc.quadrature import ConfigurationNodes
+from robacc.study import Study, load_study
+from robacc.workspace import Workspace
+
+SPEC = Path(__file__).parent / "fixtures" / "spec"
+EXAMPLES = Path(__file__).parent.parent / "examples"
+
+
+def single_node(coef: list[float], dists: list) -> LinearCombination:  # type: ignore[type-arg]
+    k = len(coef)
+    return LinearCombination(
+        np.ones(1), np.array([coef], float), np.zeros((1, k), dtype=np.intp), [[d] for d in dists]
+    )
+
+
+def cell_averages(cdf, x: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+    dx = x[1] - x[0]
+    edges = np.concatenate([x - dx / 2, [x[-1] + dx / 2]])
+    return np.diff(cdf(edges)) / dx
+
+
+def irwin_hall_cdf(x: np.ndarray, n: int) -> np.ndarray:
+    x = np.clip(x, 0, n)
+    out = np.zeros_like(x)
+    for k in range(n + 1):
+        out += (-1) ** k * special.comb(n, k) * np.where(x > k, (x - k) ** n, 0.0)
+    return out / math.factorial(n)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 6])
+def test_irwin_hall(n: int) -> None:
+    r = density(single_node([1.0] * n, [Uniform(0, 1)] * n), "y")
+    ref = cell_averages(lambda e: irwin_hall_cdf(e, n), r.x)
+    assert np.max(np.abs(r.pdf - ref)) <= 1e-4 * ref.max()
+    assert r.mean == pytest.approx(n / 2) and r.std == pytest.approx(math.sqrt(n / 12))
+    assert r.x[0] == pytest.approx(0.0, abs=1e-12) and r.x[-1] == pytest.approx(n, rel=1e-12)  # the support
+
+
+def test_unequal_uniforms_trapezoid() -> None:
+    # U(-1, 1) + 2 U(-1, 1): a trapezoid on [-3, 3], flat 1/4 on [-1, 1]
+    r = density(single_node([1.0, 2.0], [Uniform(-1, 1), Uniform(-1, 1)]), "y")
+
+    def cdf(e: np.ndarray) -> np.ndarray:
+        e = np.clip(e, -3, 3)
+        return np.where(
+            e < -1, (e + 3) ** 2 / 16, np.where(e <= 1, 0.25 + (e + 1) / 4, 1 - (3 - e) ** 2 / 16)
+        )
+
+    ref = cell_averages(cdf, r.x)
+    assert np.max(np.abs(r.pdf - ref)) <= 1e-4 * 0.25
+
+
+def test_sum_of_normals() -> None:
+    r = density(single_node([1.0, -0.5, 3.0], [Normal(0.1, 0.2), Normal(0.3), Normal(0.05, -1.0)]), "y")
+    mu = 0.2 + 0.0 - 3.0
+    sd = math.sqrt(0.1**2 + (0.5 * 0.3) ** 2 + (3 * 0.05) ** 2)
+    ref = cell_averages(stats.norm(mu, sd).cdf, r.x)
+    assert np.max(np.abs(r.pdf - ref)) <= 1e-6 * ref.max()
+    assert r.x[0] == pytest.approx(mu - 8 * sd) and r.x[-1] == pytest.approx(mu + 8 * sd)
+    assert r.ppf(0.99865) == pytest.approx(mu + 3 * sd, abs=1e-4 * sd)  # PCHIP between exact cdf values
+
+
+@pytest.mark.parametrize(
+    "dist", [Beta(2, 10, -0.5, 0.5), Beta(0.5, 0.5, 0, 1), Mirrored(Beta(2, 4, -0.5, 0.5))]
+)
+def test_single_scaled_beta(dist) -> None:  # type: ignore[no-untyped-def]
+    c = -2.5
+    r = density(single_node([c], [dist]), "y")
+    ref = cell_averages(lambda e: 1 - dist.cdf(e / c), r.x)
+    assert np.max(np.abs(r.pdf - ref)) <= 1e-4 * ref.max()
+
+
+def test_thesis_1dof_integral_near_vertical() -> None:
+    # Thesis chapter 4: dY = a1 cos(q1) dtheta1 with q1 uniform on [75, 90] deg and dtheta1 uniform on
+    # [-0.5, 0.5] deg (near vertical). Its density (eq 4.36) is the average over q1 of the scaled
+    # uniform densities, singular (log) at 0; compared by fine quadrature away from the singular point.
+    arm = models.get("thesis1dof")
+    half = math.radians(0.5)
+    model = ErrorModel.from_names(1, {"theta1": Uniform(-half, half)})
+    lo, hi = math.radians(75), math.radians(90)
+    study = Study(arm, Workspace.box([[lo, hi]]), model)
+    r = propagate(study, twin=False, components=("dY",), points=401)["dY"]
+
+    def f(y: float) -> float:
+        # (1 / (hi - lo)) int 1{|y| <= a cos q h} / (2 a cos q h) dq
+        qmax = min(hi, math.acos(min(1.0, abs(y) / half))) if abs(y) < half else lo
+        if qmax <= lo:
+            return 0.0
+        return integrate.quad(lambda q: 1 / (2 * math.cos(q) * half), lo, qmax)[0] / (hi - lo)
+
+    assert np.all(np.isfinite(r.pdf)) and r.pdf.max() < 50 * np.median(r.pdf[r.pdf > 0])  # no spike
+    dx = r.dx
+    for y in np.linspace(0.02, 0.95, 12) * r.x[-1]:
+        cell = integrate.quad(f, y - dx / 2, y + dx / 2, limit=200)[0] / dx
+        assert r.pdf_at(y) == pytest.approx(cell, rel=2e-3, abs=1e-4 * r.pdf.max())
+    assert float(np.sum(r.pdf) * dx) == pytest.approx(1.0, abs=1e-9)
+
+
+def ks_band(n: int) -> float:
+    return 1.95 / math.sqrt(n)
+
+
+def ks(a, b) -> float:  # type: ignore[no-untyped-def]
+    grid = np.union1d(a.edges, b.edges)
+    return float(np.max(np.abs(a.cdf(grid) - b.cdf(grid))))
+
+
+CASES = [
+    ("fixed_pose", SPEC / "fixed_pose.toml", {}),
+    ("robot_file (prismatic, mixture)", SPEC / "robot_file.toml", {}),
+    ("inline_robot (empirical, fixed)", SPEC / "inline_robot.toml", {}),
+    ("regions (restricted, mirrored)", SPEC / "regions.toml", {}),
+    ("thesis 3-DOF gravity regions", EXAMPLES / "thesis3dof_gravity.toml", {"order": 8}),
+]
+
+
+@pytest.mark.parametrize(("label", "path", "opts"), CASES, ids=[c[0] for c in CASES])
+def test_exact_against_first_order_monte_carlo(label: str, path: Path, opts: dict) -> None:  # type: ignore[type-arg]
+    study = load_study(path)
+    n = 400_000
+    exact = propagate(study, twin=False, **opts)
+    mc = propagate(study, "montecarlo", samples=n, linear=True, seed=3)
+    for name, e in exact.components.items():
+        m = mc[name]
+        if e.std == 0.0:  # e.g. dZ of a planar arm with only joint errors: a point mass in both
+            assert m.std == 0.0 and e.mean == pytest.approx(m.mean, abs=1e-15)
+            continue
+        assert ks(e, m) < ks_band(n), name
+        assert abs(e.mean - m.mean) < 4.5 * m.error["standard_error"]["mean"] + 1e-12 * abs(e.mean), name
+        for p in (0.00135, 0.5, 0.99865):
+            q = float(e.ppf(p))
+            # binomial band: the MC cdf at the exact quantile must be p within 4.5 standard errors
+            assert abs(float(m.cdf(q)) - p) < 4.5 * math.sqrt(p * (1 - p) / n) + 2e-4, (name, p)
+
+
+def test_six_joint_random_configuration_against_monte_carlo() -> None:
+    puma = models.get("puma560")
+    lo = np.radians([-45, 0, -135, -90, -45, -90])
+    hi = np.radians([45, 90, 0, 90, 45, 90])
+    errs = {f"theta{i}": Beta(2, 4, -1e-3, 1e-3) for i in range(1, 7)}
+    errs.update({f"a{i}": Normal(5e-5) for i in range(1, 7)})
+    errs["d3"] = Uniform(-1e-4, 1e-4)
+    study = Study(puma, Workspace.box(np.stack([lo, hi], 1)), ErrorModel.from_names(6, errs))
+    exact = propagate(study, twin=False, qmc_points=2**12, components=("dX", "dZ", "deltaY"))
+    n = 400_000
+    mc = propagate(study, "montecarlo", samples=n, linear=True, seed=5, components=("dX", "dZ", "deltaY"))
+    for name, e in exact.components.items():
+        assert ks(e, mc[name]) < ks_band(n), name
+
+
+def test_regions_select_distributions_per_configuration() -> None:
+    # One joint, two regions: above zero the error is +U(0, 1) mrad, below it the mirror image.
+    arm = models.get("thesis1dof")
+    u = Uniform(0, 1e-3)
+    reg = Regions((0,), (Region(-math.pi, 0.0, Mirrored(u)), Region(0.0, math.pi, u)))
+    study = Study(arm, Workspace.box([[-math.pi / 2, math.pi / 2]]), ErrorModel(1, {0: reg}))
+    r = propagate(study, twin=False, components=("deltaZ",))["deltaZ"]
+    # deltaZ = dtheta1: half the mass on each side, each flat at 1 / (2 * 1e-3)
+    assert float(r.cdf(0.0)) == pytest.approx(0.5, abs=1e-6)
+    inner = (np.abs(r.x) > 0.05e-3) & (np.abs(r.x) < 0.95e-3)
+    np.testing.assert_allclose(r.pdf[inner], 500.0, rtol=1e-3)
+
+
+def test_gaussian_equals_wu_covariance() -> None:
+    study = load_study(SPEC / "robot_file.toml")
+    g = propagate(study, "gaussian")
+    jac = study.robot.error_jacobian(study.workspace.q)
+    mu = jac @ study.errors.means(study.workspace.q)
+    cov = (jac * study.errors.variances(study.workspace.q)) @ jac.T
+    np.testing.assert_allclose(g.info["covariance"], cov, rtol=1e-12, atol=1e-30)
+    for i, name in enumerate(("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ")):
+        c = g[name]
+        assert c.mean == pytest.approx(mu[i], rel=1e-12, abs=1e-18)
+        assert c.std == pytest.approx(math.sqrt(cov[i, i]), rel=1e-12)
+        ref = cell_averages(stats.norm(mu[i], math.sqrt(cov[i, i])).cdf, c.x)
+        assert np.max(np.abs(c.pdf - ref)) <= 1e-6 * ref.max()
+    axes = np.array(g.info["ellipsoid"]["semi_axes"]) ** 2
+    np.testing.assert_allclose(np.sort(axes), np.sort(np.linalg.eigvalsh(cov[:3, :3])), rtol=1e-10)
+
+
+@pytest.mark.parametrize("sigma_deg", [0.05, 0.5, 2.0, 5.0])
+def test_montecarlo_second_order_bias(sigma_deg: float) -> None:
+    # 1-DOF arm at q = 0 with dtheta ~ N(0, s^2): dX = a (cos(dtheta) - 1), so E[dX] = a (e^{-s^2/2} - 1)
+    # exactly; the first-order model says 0. The gap grows as s^2 (second order).
+    arm = models.get("thesis1dof")
+    s = math.radians(sigma_deg)
+    study = Study(arm, Workspace.fixed([0.0]), ErrorModel.from_names(1, {"theta1": Normal(s)}))
+    n = 400_000
+    non = propagate(study, "montecarlo", samples=n, seed=1, components=("dX", "dY"))
+    lin = propagate(study, "montecarlo", samples=n, seed=1, linear=True, components=("dX", "dY"))
+    expect = math.expm1(-s * s / 2)
+    se = non["dX"].error["standard_error"]["mean"]
+    assert non["dX"].mean == pytest.approx(expect, abs=4.5 * se + 1e-15)
+    assert lin["dX"].mean == 0.0
+    # dY = a sin(dtheta): std sqrt((1 - e^{-2 s^2}) / 2) against the linear s
+    assert non["dY"].std == pytest.approx(math.sqrt(-math.expm1(-2 * s * s) / 2), rel=5e-3)
+    assert lin["dY"].std == pytest.approx(s, rel=5e-3)
+
+
+def test_envelope_against_monte_carlo() -> None:
+    study = load_study(SPEC / "fixed_pose.toml")
+    exact = propagate(study, twin=False)
+    n = 1_000_000
+    mc = propagate(study, "montecarlo", samples=n, linear=True, seed=11)
+    assert exact.envelope is not None and mc.envelope is not None
+    assert abs(exact.envelope.probability - mc.envelope.probability) < 4.5 * mc.envelope.standard_error  # type: ignore[operator]
+
+
+def test_envelope_of_isotropic_normal_is_chi3() -> None:
+    # dP ~ N(0, s^2 I): P(|dP| <= r) is the chi distribution with 3 degrees of freedom.
+    from robacc.propagation.exact import envelope_probability
+
+    s, r = 1e-3, 2.2e-3
+    lin3 = LinearCombination(np.ones(1), np.eye(3)[None], np.zeros((1, 3), dtype=np.intp), [[Normal(s)]] * 3)
+    env = envelope_probability(lin3, r)
+    assert env.probability == pytest.approx(stats.chi(3).cdf(r / s), abs=1e-6)
+
+
+def test_point_mass_when_all_errors_fixed() -> None:
+    from robacc.distributions import Fixed
+
+    arm = models.get("thesis1dof")
+    study = Study(arm, Workspace.fixed([0.0]), ErrorModel.from_names(1, {"a1": Fixed(1e-3)}))
+    r = propagate(study, twin=False)
+    assert r["dX"].mean == pytest.approx(1e-3) and r["dX"].std == 0.0
+    assert float(r["dX"].ppf(0.5)) == pytest.approx(1e-3)
+    assert r["dY"].std == 0.0 and r["dY"].mean == 0.0
+
+
+def test_configuration_nodes_against_monte_carlo_moments() -> None:
+    from robacc.quadrature import Boundary, configuration_nodes
+    from robacc.workspace import Restriction
+
+    ws = Workspace.box(
+        np.radians([[-90, 90], [-60, 80], [-90, 90]]), [Restriction((1, 2), 0.0, math.radians(40))]
+    )
+    nodes = configuration_nodes(ws, [Boundary((1,), (math.radians(15),))])
+    assert isinstance(nodes, ConfigurationNodes) and np.all(ws.contains(nodes.q))
+    q = ws.sample(np.random.default_rng(0), 2_000_000)
+    g = lambda v: np.cos(v[:, 0]) ** 2 + np.sin(v[:, 1] + 2 * v[:, 2]) * v[:, 0]  # noqa: E731
+    est = float(nodes.weights @ g(nodes.q))
+    mc = g(q)
+    assert est == pytest.approx(mc.mean(), abs=4.5 * mc.std() / math.sqrt(mc.size))
