@@ -154,7 +154,7 @@ def test_summary_json_contract() -> None:
 
 def test_run_writes_everything(tmp_path: Path) -> None:
     out = tmp_path / "r"
-    code, text, err = run("run", str(SPEC / "robot_file.toml"), "--out", str(out), "--check", "20000")
+    code, _, err = run("run", str(SPEC / "robot_file.toml"), "--out", str(out), "--check", "20000")
     assert code == 0, err
     for name in ("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"):
         assert (out / f"{name}.csv").exists() and (out / f"{name}.png").exists()
