@@ -1,0 +1,127 @@
+"""Propagation speed and accuracy, each against a baseline measured in the same run.
+
+    .venv/bin/python benchmarks/bench_propagation.py [--quick]
+
+1. Fixed configuration, PUMA 560, all 30 parameters in mixed families (the demo study): one density
+   on 401 points; error against a converged reference (rtol 1e-11) as a fraction of the peak; the
+   baseline is Monte Carlo of the same first-order model with 1e7 samples (its histogram error).
+2. The envelope probability P(|dP| <= 0.5 mm) for the same study, against Monte Carlo.
+3. Random configuration: the thesis' 3-DOF arm over its whole workspace with the chapter 6 gravity
+   regions (examples/thesis3dof_gravity.toml), dX, dY, dZ; KS against a converged reference
+   (order 24); the Monte Carlo sample count that KS needs is (0.87 / KS)^2 (the median KS distance of
+   n samples), timed at the measured first-order Monte Carlo rate.
+4. Random configuration, PUMA 560, all 30 parameters, whole workspace (joint limits), six components.
+5. Nonlinear Monte Carlo throughput (samples per second).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from _timing import best_time, machine
+from robacc.propagation import propagate
+from robacc.propagation.exact import AccuracyWarning
+from robacc.study import Study, load_study
+from robacc.workspace import Workspace
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def ks(a, b) -> float:  # type: ignore[no-untyped-def]
+    g = np.union1d(a.edges, b.edges)
+    return float(np.max(np.abs(a.cdf(g) - b.cdf(g))))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--quick", action="store_true", help="smaller Monte Carlo baselines")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore", AccuracyWarning)
+    print(machine())
+    puma = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
+
+    # 1. fixed configuration density
+    ref = propagate(puma, twin=False, points=401, components=("dX",))["dX"]
+    from robacc.propagation.exact import LinearCombination, density
+    from robacc.quadrature import configuration_nodes
+
+    nodes = configuration_nodes(puma.workspace)
+    jac = puma.robot.error_jacobian(nodes.q)
+    lin = LinearCombination.from_model(jac[:, 0, :], puma.errors, nodes)
+    fine = density(lin, "dX", points=401, rtol=1e-11)
+    t_density = best_time(
+        lambda: density(LinearCombination.from_model(jac[:, 0, :], puma.errors, nodes), "dX", points=401)
+    )
+    err = float(np.max(np.abs(ref.pdf - fine.pdf)) / fine.pdf.max())
+    n_mc = 10**6 if args.quick else 10**7
+    t0 = time.perf_counter()
+    mc = propagate(puma, "montecarlo", samples=n_mc, linear=True, components=("dX",), points=401)
+    t_mc = time.perf_counter() - t0
+    mc_err = float(np.max(np.abs(mc["dX"].pdf_at(fine.x) - fine.pdf)) / fine.pdf.max())
+    print("\n1. PUMA 560, fixed configuration, 30 parameters, density of dX on 401 points")
+    print(f"   exact: {t_density * 1e3:.2f} ms, max error {err:.1e} of the peak (against rtol 1e-11)")
+    print(f"   Monte Carlo (first-order, {n_mc:.0e} samples): {t_mc:.2f} s, error {mc_err:.1e} of the peak")
+    print(f"   ratio: {t_mc / t_density:.0f}x faster at {mc_err / max(err, 1e-16):.0f}x smaller error")
+
+    # 2. envelope
+    from robacc.propagation.exact import envelope_probability
+
+    lin3 = LinearCombination.from_model(jac[:, :3, :], puma.errors, nodes)
+    env = envelope_probability(lin3, 0.5e-3)
+    t_env = best_time(
+        lambda: envelope_probability(LinearCombination.from_model(jac[:, :3, :], puma.errors, nodes), 0.5e-3),
+        repeat=3,
+    )
+    mce = propagate(puma, "montecarlo", samples=n_mc, linear=True, components=("dX",)).envelope
+    assert mce is not None
+    print("\n2. envelope P(|dP| <= 0.5 mm), same study")
+    print(f"   exact: {env.probability:.7f} (series change {env.error:.1e}) in {t_env * 1e3:.1f} ms")
+    print(f"   Monte Carlo ({n_mc:.0e}): {mce.probability:.6f} +- {mce.standard_error:.1e}")
+
+    # 3. thesis 3-DOF, random configuration, gravity regions
+    arm = load_study(ROOT / "examples" / "thesis3dof_gravity.toml")
+    reference = propagate(arm, twin=False, order=24)
+    for order in (6, 8, 12):
+        t0 = time.perf_counter()
+        r = propagate(arm, twin=False, order=order)
+        t = time.perf_counter() - t0
+        worst = max(ks(r[c], reference[c]) for c in ("dX", "dY", "dZ"))
+        print(
+            f"\n3. thesis 3-DOF, whole workspace, gravity regions, order {order} ({r.info['nodes']} nodes):"
+        )
+        print(f"   dX, dY, dZ in {t:.2f} s, worst KS against order 24: {worst:.1e}")
+    n_lin = 2 * 10**6
+    t0 = time.perf_counter()
+    propagate(arm, "montecarlo", samples=n_lin, linear=True, components=("dX", "dY", "dZ"))
+    rate = n_lin / (time.perf_counter() - t0)
+    need = (0.87 / worst) ** 2
+    print(
+        f"   first-order Monte Carlo: {rate:.3g} samples/s; KS {worst:.1e} needs ~{need:.2g} samples = {need / rate:.1f} s"
+    )
+
+    # 4. PUMA, random configuration over the joint limits, all 30 parameters
+    lim = puma.robot.limits
+    whole = Study(puma.robot, Workspace.box(lim), puma.errors, puma.output, puma.units)
+    t0 = time.perf_counter()
+    r = propagate(whole, twin=False)
+    t = time.perf_counter() - t0
+    print(f"\n4. PUMA 560, whole workspace, 30 parameters, six components: {t:.2f} s ({r.info['nodes']} QMC nodes)")
+
+    # 5. nonlinear Monte Carlo throughput
+    n_non = 10**6 if args.quick else 4 * 10**6
+    propagate(puma, "montecarlo", samples=65_536)
+    t0 = time.perf_counter()
+    propagate(puma, "montecarlo", samples=n_non)
+    print(
+        f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters: {n_non / (time.perf_counter() - t0):.3g} samples/s"
+    )
+
+
+if __name__ == "__main__":
+    main()
