@@ -177,39 +177,33 @@ class Distribution(ABC):
 
 
 # --- helper series, stable at small arguments ----------------------------------------------------
-def _g0(z: FloatArray) -> ComplexArray:
-    """int_0^1 exp(i z u) du = (exp(iz) - 1) / (iz), with its series for |z| < 1."""
+def _ramp(z: FloatArray, power: int) -> ComplexArray:
+    """int_0^1 u^power exp(i z u) du for power 0 or 1: the series sum (iz)^k / (k! (k + power + 1)) for
+    |z| < 1 (stable where the closed forms cancel), the closed forms beyond."""
     z = np.asarray(z, dtype=np.float64)
     out = np.empty(z.shape, dtype=np.complex128)
     small = np.abs(z) < 1.0
     zs = z[small]
     term: ComplexArray = np.ones_like(zs, dtype=np.complex128)
-    acc = term.copy()
+    acc = term / (power + 1)
     for k in range(1, 25):
         term = term * (1j * zs) / k
-        acc += term / (k + 1)
-    out[small] = acc
-    zl = z[~small]
-    out[~small] = np.expm1(1j * zl) / (1j * zl)
-    return out
-
-
-def _g1(z: FloatArray) -> ComplexArray:
-    """int_0^1 u exp(i z u) du, with its series sum (iz)^k / (k! (k + 2)) for |z| < 1."""
-    z = np.asarray(z, dtype=np.float64)
-    out = np.empty(z.shape, dtype=np.complex128)
-    small = np.abs(z) < 1.0
-    zs = z[small]
-    term: ComplexArray = np.ones_like(zs, dtype=np.complex128)
-    acc = term / 2
-    for k in range(1, 25):
-        term = term * (1j * zs) / k
-        acc += term / (k + 2)
+        acc += term / (k + power + 1)
     out[small] = acc
     zl = z[~small]
     e = np.exp(1j * zl)
-    out[~small] = e / (1j * zl) - (e - 1) / (1j * zl) ** 2
+    out[~small] = np.expm1(1j * zl) / (1j * zl) if power == 0 else e / (1j * zl) - (e - 1) / (1j * zl) ** 2
     return out
+
+
+def _g0(z: FloatArray) -> ComplexArray:
+    """int_0^1 exp(i z u) du = (exp(iz) - 1) / (iz)."""
+    return _ramp(z, 0)
+
+
+def _g1(z: FloatArray) -> ComplexArray:
+    """int_0^1 u exp(i z u) du."""
+    return _ramp(z, 1)
 
 
 # --- the families --------------------------------------------------------------------------------

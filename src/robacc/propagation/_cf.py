@@ -56,6 +56,14 @@ class CFTables:
         self.tmax = (length - 4) * self.h
 
 
+def _reach(tables: CFTables, table_of: NDArray[np.intp], scale: NDArray[np.float64], wmax: float) -> None:
+    """Extend every table to the largest |t| = scale * |w| its inputs will be asked for."""
+    if scale.size:
+        reach = np.zeros(len(tables.dists))
+        np.maximum.at(reach, table_of.ravel(), scale.ravel() * wmax)
+        tables.ensure(reach * 1.01)
+
+
 def mixture_cf(
     w: NDArray[np.float64],
     weights: NDArray[np.float64],
@@ -68,11 +76,7 @@ def mixture_cf(
 ) -> NDArray[np.complex128]:
     """sum_m weights_m (prod_k phi(coef_mk w) - [subtract_m] normal_m(w)) for every w."""
     m = weights.size
-    if coef.shape[1]:
-        reach = np.zeros(len(tables.dists))
-        wmax = float(np.abs(w).max()) if w.size else 0.0
-        np.maximum.at(reach, table_of.ravel(), np.abs(coef).ravel() * wmax)
-        tables.ensure(reach * 1.01)
+    _reach(tables, table_of, np.abs(coef), float(np.abs(w).max()) if w.size else 0.0)
     out = np.empty(w.shape, dtype=np.complex128)
     sub = np.zeros(m, dtype=np.bool_) if subtract is None else subtract
     mu = np.zeros(m) if node_mu is None else node_mu
@@ -92,11 +96,12 @@ def mixture_cf3(
     tables: CFTables,
 ) -> NDArray[np.complex128]:
     """sum_m weights_m prod_k phi_k(coef3[m, :, k] . w3[f]) for 3D frequencies w3 (F, 3)."""
-    if coef3.shape[2]:
-        reach = np.zeros(len(tables.dists))
-        wmax = float(np.linalg.norm(w3, axis=1).max()) if w3.size else 0.0
-        np.maximum.at(reach, table_of.ravel(), np.linalg.norm(coef3, axis=1).ravel() * wmax)
-        tables.ensure(reach * 1.01)
+    _reach(
+        tables,
+        table_of,
+        np.linalg.norm(coef3, axis=1),
+        float(np.linalg.norm(w3, axis=1).max()) if w3.size else 0.0,
+    )
     out = np.empty(w3.shape[0], dtype=np.complex128)
     _kernels.mixture_cf3_kernel(
         np.ascontiguousarray(w3), weights, np.ascontiguousarray(coef3), np.ascontiguousarray(table_of),
