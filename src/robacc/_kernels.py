@@ -218,13 +218,11 @@ def _phi(tables, h, mu, ti, t):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf_kernel(
-    w, weights, coef, table_of, tables, h, mu, subtract, node_mu, node_var, out
-):  # pragma: no cover
-    """out[f] = sum_m weights[m] (prod_k phi_{table_of[m,k]}(coef[m,k] w[f]) - [subtract[m]] normal_m(w[f])).
+def mixture_cf_kernel(w, weights, coef, table_of, tables, h, mu, out):  # pragma: no cover
+    """out[f] = sum_m weights[m] (prod_k phi_{table_of[m,k]}(coef[m,k] w[f])).
 
     Arrays: w (F,), weights (M,), coef (M, K), table_of (M, K) int, tables (T, L) complex,
-    h, mu (T,), subtract (M,) bool, node_mu, node_var (M,), out (F,) complex.
+    h, mu (T,), out (F,) complex.
     """
     nf = w.shape[0]
     nm, nk = coef.shape
@@ -238,11 +236,6 @@ def mixture_cf_kernel(
             for k in range(nk):
                 er, ei = _phi(tables, h, mu, table_of[m, k], coef[m, k] * wf)
                 pr, pi = pr * er - pi * ei, pr * ei + pi * er
-            if subtract[m]:
-                g = math.exp(-0.5 * node_var[m] * wf * wf)
-                ph = node_mu[m] * wf
-                pr -= g * math.cos(ph)
-                pi -= g * math.sin(ph)
             acc_re += weights[m] * pr
             acc_im += weights[m] * pi
         out[f] = complex(acc_re, acc_im)

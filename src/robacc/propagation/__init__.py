@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from robacc.errors import ErrorModel
 from robacc.exceptions import InputError
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
@@ -87,7 +88,6 @@ def propagate(
         )  # fmt: skip
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
 
-    model = study.errors if method == "exact" else study.errors.gaussian_twin()
     boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
     nodes = configuration_nodes(ws, boundaries, order=order, points=qmc_points, seed=seed)
     jac = robot.error_jacobian(nodes.q)
@@ -96,20 +96,34 @@ def propagate(
         coarse = configuration_nodes(ws, boundaries, order=max(2, (order or _default_order(ws)) // 2),
                                      points=(qmc_points or 2**13) // 4, seed=seed + 1)  # fmt: skip
         coarse_jac = robot.error_jacobian(coarse.q)
-    res, env, info = propagate_exact(
-        jac, model, nodes, comps, points=points, envelope=study.output.envelope,
-        coarse_nodes=coarse, coarse_jac=coarse_jac,
-    )  # fmt: skip
-    if ws.is_fixed:
-        mean6, cov6 = covariance(jac[0], model, nodes.q[0])
-        info["mean"] = mean6.tolist()
-        info["covariance"] = cov6.tolist()
-        info["ellipsoid"] = ellipsoid(cov6)
-    result = Result(method, res, env, study.units, study.output.quantiles, info)
-    if method == "exact" and twin:
-        g = propagate(study, "gaussian", points=points, order=order, qmc_points=qmc_points, seed=seed,
-                      components=comps)  # fmt: skip
-        result = Result(method, res, env, study.units, study.output.quantiles, info, twin=g)
+
+    def on_nodes(label: str, model: ErrorModel) -> Result:
+        """One first-order answer for ``model`` on the configuration nodes and Jacobians above."""
+        res, env, info = propagate_exact(
+            jac, model, nodes, comps, points=points, envelope=study.output.envelope,
+            coarse_nodes=coarse, coarse_jac=coarse_jac,
+        )  # fmt: skip
+        if ws.is_fixed:
+            mean6, cov6 = covariance(jac[0], model, nodes.q[0])
+            info["mean"] = mean6.tolist()
+            info["covariance"] = cov6.tolist()
+            info["ellipsoid"] = ellipsoid(cov6)
+        return Result(label, res, env, study.units, study.output.quantiles, info)
+
+    if method == "gaussian":
+        return on_nodes("gaussian", study.errors.gaussian_twin())
+    result = on_nodes("exact", study.errors)
+    if twin:
+        g = on_nodes("gaussian", study.errors.gaussian_twin())
+        result = Result(
+            "exact",
+            result.components,
+            result.envelope,
+            study.units,
+            study.output.quantiles,
+            result.info,
+            twin=g,
+        )
     return result
 
 

@@ -70,20 +70,13 @@ def mixture_cf(
     coef: NDArray[np.float64],
     table_of: NDArray[np.intp],
     tables: CFTables,
-    subtract: NDArray[np.bool_] | None = None,
-    node_mu: NDArray[np.float64] | None = None,
-    node_var: NDArray[np.float64] | None = None,
 ) -> NDArray[np.complex128]:
-    """sum_m weights_m (prod_k phi(coef_mk w) - [subtract_m] normal_m(w)) for every w."""
-    m = weights.size
+    """sum_m weights_m prod_k phi_k(coef_mk w) for every w."""
     _reach(tables, table_of, np.abs(coef), float(np.abs(w).max()) if w.size else 0.0)
     out = np.empty(w.shape, dtype=np.complex128)
-    sub = np.zeros(m, dtype=np.bool_) if subtract is None else subtract
-    mu = np.zeros(m) if node_mu is None else node_mu
-    var = np.zeros(m) if node_var is None else node_var
     _kernels.mixture_cf_kernel(
         np.ascontiguousarray(w, dtype=np.float64), weights, np.ascontiguousarray(coef), np.ascontiguousarray(table_of),
-        tables.tables, tables.h, tables.mu, sub, mu, var, out,
+        tables.tables, tables.h, tables.mu, out,
     )  # fmt: skip
     return out
 

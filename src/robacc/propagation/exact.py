@@ -15,9 +15,10 @@ configuration). Phi is inverted once:
   are added in blocks until a block adds less than the tolerance; the last block's size is reported as
   the truncation error. An integrable singularity (the thesis' 1-DOF dY at 0) thus gives a finite,
   correct cell value instead of a spike.
-- **Narrow nodes.** A configuration whose conditional spread is below a few cells has a cf that decays
-  slowly on the lattice; its matching normal N(mu_m, sigma_m^2) is subtracted from Phi and added back
-  exactly as differences of the normal cdf at the cell edges.
+- **Closed-form nodes.** A configuration whose component is dominated by one input (the others spread
+  less than a cell), or whose whole spread is below a cell, has a cf that decays slowly on the
+  lattice; it is left out of Phi and added exactly as cdf differences at the cell edges (the dominant
+  input's own cdf, or a normal with the Edgeworth skewness term).
 - **Moments** come from cumulants, which add over the independent terms; the configuration mixture
   combines raw moments.
 - **The envelope** P(|dP| <= r) is a Parseval sum over a 3D lattice: (1/V) sum_k Phi_3(w_k) B(w_k),
@@ -50,8 +51,6 @@ from robacc.quadrature import ConfigurationNodes
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
-#: internal lattice cells per output cell (odd, so output cell centres are lattice cell centres)
-SUBCELLS = 1
 #: a node is narrow when its conditional std is below this many lattice cells
 NARROW = 1.0
 #: the largest characteristic-function table (entries), which bounds the frequencies used
@@ -140,12 +139,11 @@ class LinearCombination:
                 self._table_of[:, k] = rows[self.which[:, k]]
         return self._tables
 
-    def cf(self, w: FloatArray, subtract: NDArray[np.bool_] | None = None, mu: FloatArray | None = None,
-           var: FloatArray | None = None) -> ComplexArray:  # fmt: skip
-        """Phi(w) for a vector of w; where ``subtract`` (M,) is True, the node's normal cf is removed."""
+    def cf(self, w: FloatArray) -> ComplexArray:
+        """Phi(w) = sum_m omega_m prod_k phi_k(coef_mk w) for a vector of w."""
         tables = self.tables()
         assert self._table_of is not None
-        return mixture_cf(w, self.weights, self.coef, self._table_of, tables, subtract, mu, var)
+        return mixture_cf(w, self.weights, self.coef, self._table_of, tables)
 
 
 def mixture_moments(node_kappa: FloatArray, weights: FloatArray) -> tuple[float, float, float, float]:
@@ -251,13 +249,13 @@ def density(
                                {"truncation": 0.0, "configuration": 0.0, "tail_mass": 0.0, "point_mass": True})  # fmt: skip
     a, b = max(lo_sup, mean - 8 * sd), min(hi_sup, mean + 8 * sd)
     x = np.linspace(a, b, points)
-    dx_out = (b - a) / (points - 1)
-    dx = dx_out / SUBCELLS
-    n_grid = points * SUBCELLS
+    dx = (b - a) / (points - 1)  # the lattice cells are the output cells, plus margins
+    n_grid = points
     margin = math.ceil(0.25 * n_grid)
     size = fft.next_fast_len(n_grid + 2 * margin)
-    x0 = a - (margin + SUBCELLS // 2) * dx  # centre of lattice cell 0; output cell i = lattice cells
-    period = size * dx  # margin + i*S .. margin + i*S + S - 1
+    x0 = a - margin * dx  # centre of lattice cell 0; output cell i is lattice cell margin + i
+    period = size * dx
+    edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
     # Narrow nodes: conditional spread below NARROW cells. Their non-normal residual is a signed measure
     # of zero mass, mean and variance much narrower than a cell, whose cf decays only at w ~ 1/sigma_m;
     # they leave the series and enter in closed form (normal + Edgeworth skewness term), with a cdf
@@ -308,7 +306,6 @@ def density(
         )
     cells = np.real(fft.fft(folded)) / period
     if narrow.any():
-        edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
         cells += _narrow_cells(lin, narrow, edges_lat, kap, dominant, rest_mu, rest_var, NARROW * dx) / dx
 
     config_err = 0.0
@@ -323,9 +320,8 @@ def density(
     total = float(cells.sum() * dx)
     cells /= total
     cdf_edges = np.concatenate([[0.0], np.cumsum(cells) * dx])
-    edges_lat = x0 - dx / 2 + dx * np.arange(size + 1)
-    inner = cells[margin : margin + n_grid].reshape(points, SUBCELLS).mean(axis=1)
-    tail = 1.0 - float(inner.sum() * dx_out)
+    inner = cells[margin : margin + n_grid]
+    tail = 1.0 - float(inner.sum() * dx)
     error = {
         "truncation": last,
         "configuration": config_err,
