@@ -186,6 +186,17 @@ def test_beta_cf_far_out_in_frequency(w: float) -> None:
     assert abs(b.cf(w) - complex(re, im)) < 1e-12
 
 
+@pytest.mark.parametrize(("r", "s"), [(2, 10), (2, 4), (5, 5), (10, 20), (30, 2), (1, 2)])
+def test_beta_cf_closed_form_for_integer_shapes(r: int, s: int) -> None:
+    # For integer shapes the terminating series replaces Gauss-Jacobi beyond |w| (hi - lo) = 2 (r + s);
+    # on both sides of that switch it must agree with QAWO quadrature of the pdf.
+    b = Beta(r, s, 0.0, 1.0)
+    for w in (1.5 * (r + s), 2.5 * (r + s), 40.0 * (r + s)):
+        re = integrate.quad(b.pdf, 0, 1, weight="cos", wvar=w, limit=2000, epsabs=1e-15)[0]
+        im = integrate.quad(b.pdf, 0, 1, weight="sin", wvar=w, limit=2000, epsabs=1e-15)[0]
+        assert abs(b.cf(w) - complex(re, im)) < 1e-12, w
+
+
 def test_fixed_is_a_point_mass() -> None:
     f = Fixed(0.3)
     assert f.discrete and f.mean() == 0.3 and f.var() == 0.0

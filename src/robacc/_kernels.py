@@ -193,14 +193,18 @@ def warm_up() -> None:
 
 
 @njit(inline="always", cache=True, fastmath=True)
-def _phi(tables, h, mu, ti, t):  # pragma: no cover - compiled
-    """phi(t) = exp(i t mu) psi(t) from table ti: psi on t = (i - 1) h, four-point Lagrange cubic,
-    phi(-t) = conj(phi(t)). Returns (real, imag)."""
+def _psi(values, offset, length, h, ti, t):  # pragma: no cover - compiled
+    """psi(t) = exp(-i t mu) phi(t) (the centred cf) from table ti, tabulated on t = (i - 1) h:
+    four-point Lagrange cubic, psi(-t) = conj(psi(t)); zero beyond the table (only Gaussian-tailed
+    tables end short of |t|). Returns (real, imag)."""
     neg = t < 0.0
     ta = -t if neg else t
     x = ta / h[ti] + 1.0
     i0 = int(x) - 1
+    if i0 + 3 >= length[ti]:
+        return 0.0, 0.0
     u = x - i0  # in [1, 2)
+    i0 += offset[ti]
     d1 = u - 1.0
     d2 = u - 2.0
     d3 = u - 3.0
@@ -208,21 +212,17 @@ def _phi(tables, h, mu, ti, t):  # pragma: no cover - compiled
     l1 = u * d2 * d3 / 2.0
     l2 = -u * d1 * d3 / 2.0
     l3 = u * d1 * d2 / 6.0
-    v = l0 * tables[ti, i0] + l1 * tables[ti, i0 + 1] + l2 * tables[ti, i0 + 2] + l3 * tables[ti, i0 + 3]
-    vr = v.real
-    vi = -v.imag if neg else v.imag
-    ph = t * mu[ti]
-    c = math.cos(ph)
-    s = math.sin(ph)
-    return vr * c - vi * s, vr * s + vi * c
+    v = l0 * values[i0] + l1 * values[i0 + 1] + l2 * values[i0 + 2] + l3 * values[i0 + 3]
+    return v.real, (-v.imag if neg else v.imag)
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf_kernel(w, weights, coef, table_of, tables, h, mu, out):  # pragma: no cover
-    """out[f] = sum_m weights[m] (prod_k phi_{table_of[m,k]}(coef[m,k] w[f])).
+def mixture_cf_kernel(w, weights, coef, shift, table_of, values, offset, length, h, out):  # pragma: no cover
+    """out[f] = sum_m weights[m] exp(i shift[m] w[f]) prod_k psi_{table_of[m,k]}(coef[m,k] w[f]),
+    shift[m] = sum_k coef[m,k] mu_k (the node's mean), i.e. sum_m weights[m] prod_k phi_k(coef[m,k] w[f]).
 
-    Arrays: w (F,), weights (M,), coef (M, K), table_of (M, K) int, tables (T, L) complex,
-    h, mu (T,), out (F,) complex.
+    Arrays: w (F,), weights (M,), coef (M, K), shift (M,), table_of (M, K) int, values (sum of
+    lengths,) complex, offset, length (T,) int, h (T,), out (F,) complex.
     """
     nf = w.shape[0]
     nm, nk = coef.shape
@@ -234,16 +234,20 @@ def mixture_cf_kernel(w, weights, coef, table_of, tables, h, mu, out):  # pragma
             pr = 1.0
             pi = 0.0
             for k in range(nk):
-                er, ei = _phi(tables, h, mu, table_of[m, k], coef[m, k] * wf)
+                er, ei = _psi(values, offset, length, h, table_of[m, k], coef[m, k] * wf)
                 pr, pi = pr * er - pi * ei, pr * ei + pi * er
-            acc_re += weights[m] * pr
-            acc_im += weights[m] * pi
+            ph = shift[m] * wf
+            c = math.cos(ph)
+            s = math.sin(ph)
+            acc_re += weights[m] * (pr * c - pi * s)
+            acc_im += weights[m] * (pr * s + pi * c)
         out[f] = complex(acc_re, acc_im)
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf3_kernel(w3, weights, coef3, table_of, tables, h, mu, out):  # pragma: no cover
-    """out[f] = sum_m weights[m] prod_k phi_{table_of[m,k]}(sum_d coef3[m,d,k] w3[f,d]) (3D frequencies)."""
+def mixture_cf3_kernel(w3, weights, coef3, shift3, table_of, values, offset, length, h, out):  # pragma: no cover
+    """The 3D version of :func:`mixture_cf_kernel`: frequencies w3 (F, 3), coef3 (M, 3, K), shift3
+    (M, 3) the node means; t_mk = sum_d coef3[m,d,k] w3[f,d]."""
     nf = w3.shape[0]
     nm = coef3.shape[0]
     nk = coef3.shape[2]
@@ -255,8 +259,11 @@ def mixture_cf3_kernel(w3, weights, coef3, table_of, tables, h, mu, out):  # pra
             pi = 0.0
             for k in range(nk):
                 t = coef3[m, 0, k] * w3[f, 0] + coef3[m, 1, k] * w3[f, 1] + coef3[m, 2, k] * w3[f, 2]
-                er, ei = _phi(tables, h, mu, table_of[m, k], t)
+                er, ei = _psi(values, offset, length, h, table_of[m, k], t)
                 pr, pi = pr * er - pi * ei, pr * ei + pi * er
-            acc_re += weights[m] * pr
-            acc_im += weights[m] * pi
+            ph = shift3[m, 0] * w3[f, 0] + shift3[m, 1] * w3[f, 1] + shift3[m, 2] * w3[f, 2]
+            c = math.cos(ph)
+            s = math.sin(ph)
+            acc_re += weights[m] * (pr * c - pi * s)
+            acc_im += weights[m] * (pr * s + pi * c)
         out[f] = complex(acc_re, acc_im)

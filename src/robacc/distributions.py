@@ -70,6 +70,10 @@ def _finite(key: str, value: Any) -> float:
     return float(value)
 
 
+#: exp(-z^2 / 2) < 1e-17 for z beyond this
+_GAUSS_CUTOFF = math.sqrt(2 * math.log(1e17))
+
+
 class Distribution(ABC):
     """A univariate distribution of one parameter error.
 
@@ -107,6 +111,10 @@ class Distribution(ABC):
 
     def std(self) -> float:
         return math.sqrt(self.var())
+
+    def cf_cutoff(self) -> float:
+        """|w| beyond which |cf(w)| < 1e-17 everywhere (inf when the cf decays only algebraically)."""
+        return math.inf
 
     def cumulants(self) -> tuple[float, float, float, float]:
         """(kappa1, kappa2, kappa3, kappa4): mean, variance, and the third and fourth cumulants.
@@ -257,6 +265,9 @@ class Normal(_Scipy):
     def _cf(self, w: FloatArray) -> ComplexArray:
         return np.exp(1j * self.mu * w - 0.5 * (self.sigma * w) ** 2)
 
+    def cf_cutoff(self) -> float:
+        return _GAUSS_CUTOFF / self.sigma
+
 
 class Uniform(_Scipy):
     """Flat on [lo, hi]; cf = exp(i w (lo + hi) / 2) sin(w h) / (w h), h = (hi - lo) / 2."""
@@ -348,7 +359,7 @@ class Beta(_Scipy):
         z = np.abs(flat) * width
         far = z > _beta_asymptotic_threshold(self.r, self.s)
         if np.any(far):
-            out[far] = _beta_cf_asymptotic(flat[far] * width, self.r, self.s) * np.exp(
+            out[far] = _beta_cf_asymptotic(flat[far] * width, self.r, self.s, _beta_terms(self.r, self.s)) * np.exp(
                 1j * flat[far] * self.lo
             )
         near = np.flatnonzero(~far)
@@ -368,8 +379,22 @@ class Beta(_Scipy):
 
 
 def _beta_asymptotic_threshold(r: float, s: float) -> float:
-    """|t| beyond which the asymptotic series of 1F1(r; r + s; i t) is used (accurate to ~1e-15)."""
+    """|t| beyond which the asymptotic series of 1F1(r; r + s; i t) is used (accurate to ~1e-15).
+
+    For integer r and s both sums terminate and the series is the exact closed form; it is then used
+    wherever its cancellation is harmless, |t| > 2 (r + s) (checked against Gauss-Jacobi in the tests)."""
+    if _integers(r, s):
+        return max(8.0, 2.0 * (r + s))
     return max(80.0, 6.0 * (r + s) ** 2)
+
+
+def _integers(r: float, s: float) -> bool:
+    return float(r).is_integer() and float(s).is_integer()
+
+
+def _beta_terms(r: float, s: float) -> int:
+    """Terms of the series of :func:`_beta_cf_asymptotic`: all of them when it terminates."""
+    return int(max(r, s)) + 1 if _integers(r, s) else 40
 
 
 def _beta_cf_asymptotic(t: FloatArray, r: float, s: float, terms: int = 40) -> ComplexArray:
@@ -530,6 +555,9 @@ class Empirical(Distribution):
         ecf = self._chunks(w, lambda v: np.exp(1j * v[:, None] * c).mean(axis=1))
         return ecf * np.exp(-0.5 * (self._h * w) ** 2)
 
+    def cf_cutoff(self) -> float:
+        return _GAUSS_CUTOFF / self._h  # |ecf| <= 1 times the kernel's Gaussian factor
+
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return rng.choice(self.samples, size=size, replace=True)
 
@@ -653,6 +681,9 @@ class Mixture(Distribution):
     def _cf(self, w: FloatArray) -> ComplexArray:
         return sum(wk * c.cf(w) for wk, c in zip(self.weights, self.components, strict=True))
 
+    def cf_cutoff(self) -> float:
+        return max(c.cf_cutoff() for c in self.components)
+
     def _cumulants(self) -> tuple[float, float, float, float]:
         raw = np.zeros(5)
         for w, c in zip(self.weights, self.components, strict=True):
@@ -701,6 +732,9 @@ class Mirrored(Distribution):
 
     def _cf(self, w: FloatArray) -> ComplexArray:
         return self.base.cf(-w)
+
+    def cf_cutoff(self) -> float:
+        return self.base.cf_cutoff()
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return -self.base.sample(rng, size)

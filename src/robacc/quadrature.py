@@ -14,6 +14,7 @@ of joint angles, so the integrand is smooth between hyperplanes sum_{j in S} q_j
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Sequence
@@ -55,7 +56,7 @@ def configuration_nodes(
     ws: Workspace,
     boundaries: Sequence[Boundary] = (),
     *,
-    order: int | None = None,
+    order: int | Sequence[int] | None = None,
     points: int | None = None,
     seed: int = 0,
 ) -> ConfigurationNodes:
@@ -69,15 +70,57 @@ def configuration_nodes(
     return sobol_nodes(ws, points=points or 2**13, seed=seed)
 
 
+#: the most configuration nodes :func:`sweep_orders` allows (tensor rule, before breakpoints)
+NODE_BUDGET = 16_000
+
+
+def sweep_orders(sweep: FloatArray, ranges: FloatArray, free: int, budget: int = NODE_BUDGET) -> list[int]:
+    """Gauss points per pi rad for each joint from ``sweep[j]``, the grid cells a density's features
+    cross per pi rad of joint j: about one node per cell crossed, at least :func:`default_order`
+    (for 2-3 free joints; capped there for one), and scaled down together until the tensor rule
+    has at most ``budget`` nodes (ignoring breakpoints)."""
+    base = default_order(free)
+    width = np.maximum(ranges[:, 1] - ranges[:, 0], 0.0) / math.pi
+    moving = width > 0
+    want = np.where(moving, np.maximum(np.ceil(sweep), base if free > 1 else 3), 1.0)
+    if free == 1:
+        want = np.where(moving, np.maximum(want, base), 1.0)
+    def total(o: FloatArray) -> float:
+        return float(np.prod(np.where(moving, np.maximum(3.0, o * width), 1.0)))
+    if total(want) > budget and moving.any():
+        lo_s, hi_s = 0.0, 1.0
+        for _ in range(50):  # bisect the common scale factor
+            mid = 0.5 * (lo_s + hi_s)
+            lo_s, hi_s = (mid, hi_s) if total(np.maximum(want * mid, 3.0)) <= budget else (lo_s, mid)
+        want = np.where(moving, np.maximum(np.floor(want * lo_s), 3.0), 1.0)
+    return [int(o) for o in want]
+
+
 def default_order(free: int) -> int:
     """Gauss-Legendre points per pi radians for ``free`` random joints: dense in one dimension, where
     nodes are cheap and the density of a mixture of sharp conditionals needs them; sparser above."""
     return {1: 8192, 2: 96}.get(free, 12)
 
 
-def _legendre(order: int) -> tuple[FloatArray, FloatArray]:
-    x, w = np.polynomial.legendre.leggauss(order)
-    return x, w
+#: the most Gauss-Legendre points in one panel; longer rules are composite
+PANEL = 64
+
+
+@functools.lru_cache(maxsize=256)
+def _gauss(order: int) -> tuple[FloatArray, FloatArray]:
+    return np.polynomial.legendre.leggauss(order)
+
+
+def _legendre(count: int) -> tuple[FloatArray, FloatArray]:
+    """About ``count`` nodes and weights on [-1, 1]: one Gauss-Legendre rule up to :data:`PANEL`
+    points, else equal panels of at most that many (a single rule of thousands of points costs
+    seconds to build and gains nothing on a piece where the integrand is smooth)."""
+    if count <= PANEL:
+        return _gauss(count)
+    panels = math.ceil(count / PANEL)
+    x, w = _gauss(math.ceil(count / panels))
+    centres = -1.0 + (2.0 * np.arange(panels) + 1.0) / panels
+    return (centres[:, None] + x[None, :] / panels).ravel(), np.tile(w / panels, panels)
 
 
 def _vertex_breakpoints(
@@ -129,13 +172,17 @@ def _vertex_breakpoints(
     return np.unique(x[inside, 0])
 
 
-def gauss_nodes(ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: int = 10) -> ConfigurationNodes:
-    """Nested Gauss-Legendre with exact breakpoints, ``order`` points per pi radians of each piece.
+def gauss_nodes(
+    ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: int | Sequence[int] = 10
+) -> ConfigurationNodes:
+    """Nested Gauss-Legendre with exact breakpoints, ``order`` points per pi radians of each piece
+    (one number for every joint, or one per joint).
 
     At each level the breakpoints of q_j are the projections of the arrangement's vertices (see
     :func:`_vertex_breakpoints`), so every piece is smooth; a piece gets max(3, order * width / pi)
     points.
     """
+    orders = [int(order)] * ws.n if isinstance(order, (int, np.integer)) else [int(o) for o in order]
     assert ws.ranges is not None
     n = ws.n
     lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
@@ -160,10 +207,10 @@ def gauss_nodes(ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: in
                     s_ = wrap_angle(c + mid)
                     keep &= (s_ >= r.lo) & (s_ < r.hi)
             for a_i, b_i in zip(a[keep], b[keep], strict=True):
-                count = max(3, math.ceil(order * (b_i - a_i) / math.pi))
+                count = max(3, math.ceil(orders[j] * (b_i - a_i) / math.pi))
                 x, wt = _legendre(count)
                 half = 0.5 * (b_i - a_i)
-                block = np.repeat(q[p : p + 1], count, axis=0)
+                block = np.repeat(q[p : p + 1], x.size, axis=0)
                 block[:, j] = 0.5 * (a_i + b_i) + half * x
                 qs.append(block)
                 ws_.append(w[p] * half * wt)
@@ -174,7 +221,8 @@ def gauss_nodes(ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: in
                 "the restrictions leave no configurations in the ranges", key="configuration.restrict"
             )
         q, w = np.concatenate(qs), np.concatenate(ws_)
-    return ConfigurationNodes(q, w / w.sum(), f"gauss-legendre, {order} points per pi rad, exact breakpoints")
+    per = str(orders[free[0]]) if len({orders[j] for j in free}) == 1 else "(" + ", ".join(str(orders[j]) for j in free) + ")"
+    return ConfigurationNodes(q, w / w.sum(), f"gauss-legendre, {per} points per pi rad, exact breakpoints")
 
 
 def sobol_nodes(ws: Workspace, *, points: int = 2**13, seed: int = 0) -> ConfigurationNodes:

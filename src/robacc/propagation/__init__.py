@@ -8,17 +8,19 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from robacc.errors import ErrorModel
 from robacc.exceptions import InputError
+from robacc.kinematics import COMPONENTS
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
 from robacc.propagation.montecarlo import propagate_montecarlo
 from robacc.propagation.result import ComponentResult, Envelope, Result
-from robacc.quadrature import Boundary, configuration_nodes, default_order
+from robacc.quadrature import NODE_BUDGET, Boundary, ConfigurationNodes, configuration_nodes, sweep_orders
 from robacc.study import Study
 
 __all__ = ["METHODS", "ComponentResult", "Envelope", "Result", "propagate"]
@@ -38,6 +40,7 @@ def propagate(
     qmc_points: int | None = None,
     twin: bool = True,
     components: tuple[str, ...] | None = None,
+    spans: dict[str, tuple[float, float] | str] | None = None,
 ) -> Result:
     """The distribution of each requested end-effector error component of ``study``.
 
@@ -54,6 +57,10 @@ def propagate(
         (up to three free joints), or scrambled Sobol points (more joints).
     twin
         With ``exact``, also compute the Gaussian twin (``result.twin``) for comparison.
+    spans
+        Exact and gaussian: a grid range (lo, hi) per component, in SI units (m, rad), or
+        ``"support"`` for the whole bounded support, instead of the support clipped to mean +- 8 std;
+        to put two answers on one grid.
 
     Returns
     -------
@@ -88,23 +95,29 @@ def propagate(
         )  # fmt: skip
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
 
-    boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
-    nodes = configuration_nodes(ws, boundaries, order=order, points=qmc_points, seed=seed)
-    jac = robot.error_jacobian(nodes.q)
-    coarse = coarse_jac = None
-    if not ws.is_fixed and nodes.size > 1:
-        coarse = configuration_nodes(ws, boundaries, order=max(2, (order or _default_order(ws)) // 2),
-                                     points=(qmc_points or 2**13) // 4, seed=seed + 1)  # fmt: skip
-        coarse_jac = robot.error_jacobian(coarse.q)
+    groups = _node_groups(study, comps, points, order, qmc_points, seed)
 
     def on_nodes(label: str, model: ErrorModel) -> Result:
         """One first-order answer for ``model`` on the configuration nodes and Jacobians above."""
-        res, env, info = propagate_exact(
-            jac, model, nodes, comps, points=points, envelope=study.output.envelope,
-            coarse_nodes=coarse, coarse_jac=coarse_jac,
-        )  # fmt: skip
+        res: dict[str, ComponentResult] = {}
+        env = None
+        info: dict[str, Any] = {"seconds": 0.0, "nodes": 0, "rule": []}
+        for g in groups:
+            r, e, i = propagate_exact(
+                g.jac, model, g.nodes, g.components, points=points,
+                envelope=study.output.envelope if g.envelope else None,
+                coarse_nodes=g.coarse, coarse_jac=g.coarse_jac, spans=spans,
+            )  # fmt: skip
+            res.update(r)
+            env = e if g.envelope else env
+            info["seconds"] += i["seconds"]
+            info["nodes"] = max(info["nodes"], i["nodes"])
+            info["rule"].append(("+".join(g.components) or "envelope") + ": " + i["rule"])
+        info["rule"] = info["rule"][0].split(": ", 1)[1] if len(groups) == 1 else "; ".join(info["rule"])
+        res = {c: res[c] for c in comps}
         if ws.is_fixed:
-            mean6, cov6 = covariance(jac[0], model, nodes.q[0])
+            g = groups[0]
+            mean6, cov6 = covariance(g.jac[0], model, g.nodes.q[0])
             info["mean"] = mean6.tolist()
             info["covariance"] = cov6.tolist()
             info["ellipsoid"] = ellipsoid(cov6)
@@ -127,5 +140,107 @@ def propagate(
     return result
 
 
-def _default_order(ws: Any) -> int:
-    return default_order(int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0])))
+@dataclass
+class _Group:
+    """Components (and perhaps the envelope) that share one configuration rule and its Jacobians."""
+
+    components: tuple[str, ...]
+    envelope: bool
+    nodes: ConfigurationNodes
+    jac: Any
+    coarse: ConfigurationNodes | None
+    coarse_jac: Any
+
+
+def _node_groups(
+    study: Study,
+    comps: tuple[str, ...],
+    points: int,
+    order: int | None,
+    qmc_points: int | None,
+    seed: int,
+) -> list[_Group]:
+    """The configuration rules: one for everything at a fixed configuration, with a given ``order``,
+    or with Sobol points (more than three free joints); otherwise one per component, each with the
+    per-joint orders its own :func:`feature_sweep` asks for (a component that does not move with a
+    joint needs few nodes along it), and one for the envelope over dX, dY, dZ together."""
+    ws, robot = study.workspace, study.robot
+    boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
+    envelope = study.output.envelope is not None
+
+    def group(members: tuple[str, ...], env: bool, orders: int | list[int] | None) -> _Group:
+        nodes = configuration_nodes(ws, boundaries, order=orders, points=qmc_points, seed=seed)
+        for _ in range(4):  # breakpoints multiply the pieces: keep the chosen rule within its budget
+            if not isinstance(orders, list) or nodes.size <= NODE_BUDGET or max(orders) <= 3:
+                break
+            shrink = (NODE_BUDGET / nodes.size) ** (1 / _free(ws))
+            orders = [max(3, int(o * shrink)) if o > 1 else o for o in orders]
+            nodes = configuration_nodes(ws, boundaries, order=orders, points=qmc_points, seed=seed)
+        jac = robot.error_jacobian(nodes.q)
+        coarse = coarse_jac = None
+        if not ws.is_fixed and nodes.size > 1:
+            half = [max(2, o // 2) for o in orders] if isinstance(orders, list) else max(2, (orders or 12) // 2)
+            coarse = configuration_nodes(ws, boundaries, order=half, points=(qmc_points or 2**13) // 4,
+                                         seed=seed + 1)  # fmt: skip
+            coarse_jac = robot.error_jacobian(coarse.q)
+        return _Group(members, env, nodes, jac, coarse, coarse_jac)
+
+    if ws.is_fixed or order is not None or _free(ws) > 3:
+        return [group(comps, envelope, order)]
+    assert ws.ranges is not None
+    by_orders: dict[tuple[int, ...], list[str]] = {}
+    for c in comps:
+        sweep = feature_sweep(study, (c,), points, np.random.default_rng(seed))
+        by_orders.setdefault(tuple(sweep_orders(sweep, ws.ranges, _free(ws))), []).append(c)
+    groups = [group(tuple(members), False, list(o)) for o, members in by_orders.items()]
+    if envelope:
+        sweep = feature_sweep(study, ("dX", "dY", "dZ"), points, np.random.default_rng(seed))
+        groups.append(group((), True, sweep_orders(sweep, ws.ranges, _free(ws))))
+    return groups
+
+
+def _free(ws: Any) -> int:
+    return int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
+
+
+def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: np.random.Generator) -> Any:
+    """Per joint, how many grid cells the features of a conditional density (the edges and peaks of
+    the scaled inputs, at J_ck(q) times their value) cross per pi rad of that joint, the most over
+    the components and 64 sampled configurations; shape (n,). The configuration rule needs about a
+    node per cell crossed before the mixture of conditional densities stops rippling."""
+    model, ws = study.errors, study.workspace
+    active = model.active
+    n = ws.n
+    if not active:
+        return np.zeros(n)
+    rows = [COMPONENTS.index(c) for c in components]
+    q = ws.sample(rng, 64)
+    reach = np.zeros(len(active))  # the furthest a feature of input k sits from 0
+    second = np.zeros(len(active))  # its second moment
+    for i, k in enumerate(active):
+        for d in model.choices(k):
+            lo, hi = d.support()
+            far = max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else abs(d.mean()) + 4 * d.std()
+            reach[i] = max(reach[i], far)
+            second[i] = max(second[i], d.var() + d.mean() ** 2)
+    jac = robot_rows(study, q, rows, active)  # (S, C, K)
+    width = np.minimum(2 * (np.abs(jac) * reach).sum(axis=2).max(axis=0),
+                       16 * np.sqrt((jac**2 * second).sum(axis=2).mean(axis=0)))  # fmt: skip
+    dx = np.maximum(width / (points - 1), 1e-300)  # (C,)
+    sweep = np.zeros(n)
+    h = 1e-5
+    for j in range(n):
+        assert ws.ranges is not None
+        if ws.ranges[j, 1] <= ws.ranges[j, 0]:
+            continue
+        step = np.zeros(n)
+        step[j] = h
+        djac = (robot_rows(study, q + step, rows, active) - robot_rows(study, q - step, rows, active)) / (2 * h)
+        rate = (np.abs(djac) * reach).sum(axis=2).max(axis=0)  # (C,)
+        sweep[j] = float(np.max(np.pi * rate / dx))
+    return sweep
+
+
+def robot_rows(study: Study, q: Any, rows: list[int], active: list[int]) -> Any:
+    """The error Jacobian's ``rows`` and ``active`` columns at configurations q, (S, len(rows), K)."""
+    return study.robot.error_jacobian(q)[:, rows][:, :, active]

@@ -3,12 +3,15 @@
 The exact method evaluates prod_k phi_k(J_ck(q_m) w) at (nodes x frequencies) points. Each distinct
 input distribution gets a table of its centred cf psi(t) = exp(-i t mu) phi(t), smooth and slowly
 varying, on t = -h, 0, h, 2h, ... with h = 0.02 / sigma; :func:`robacc._kernels.mixture_cf_kernel`
-interpolates it with four-point Lagrange cubics (error about 0.023 h^4 E[(X - mu)^4] <= 1e-8), restores
-the phase, multiplies over the inputs and sums over the weighted nodes, in parallel over frequencies.
-Tables grow on demand as higher frequencies are asked for.
+interpolates it with four-point Lagrange cubics (error about 0.023 h^4 E[(X - mu)^4] <= 1e-8),
+multiplies over the inputs, restores the node's phase exp(i w sum_k J_k mu_k) once, and sums over the
+weighted nodes, in parallel over frequencies. Tables grow on demand as higher frequencies are asked
+for and stay with their distribution.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -21,7 +24,14 @@ SPACING = 0.02
 
 
 class CFTables:
-    """One table per distinct distribution; ``index(dist)`` is its row in :attr:`tables`."""
+    """One table per distinct distribution; ``index(dist)`` is its row.
+
+    The tables are ragged, laid end to end in :attr:`values` (row i at ``offset[i]``, ``length[i]``
+    entries): a Gaussian-tailed cf (normal, empirical) stops at its :meth:`~Distribution.cf_cutoff`
+    and reads as zero beyond, the others grow on demand. Each distribution keeps its own table
+    between calls (:func:`_centred_table`), so repeated propagations of a study, and every component
+    of one, pay for each table once.
+    """
 
     def __init__(self, dists: list[Distribution]) -> None:
         self.dists: list[Distribution] = []
@@ -32,28 +42,46 @@ class CFTables:
                 self.dists.append(d)
         self.h = np.array([SPACING / max(d.std(), 1e-300) for d in self.dists])
         self.mu = np.array([d.mean() for d in self.dists])
-        self.tables = np.zeros((len(self.dists), 0), dtype=np.complex128)
-        self.tmax = np.zeros(len(self.dists))
+        self.cap = np.array([math.ceil(d.cf_cutoff() / h) + 4 if math.isfinite(d.cf_cutoff()) else -1
+                             for d, h in zip(self.dists, self.h, strict=True)], dtype=np.int64)  # fmt: skip
+        self.length = np.array([_centred_table(d, h, 0).size for d, h in zip(self.dists, self.h, strict=True)],
+                               dtype=np.int64)  # fmt: skip
+        self._pack()
 
     def index(self, dist: Distribution) -> int:
         return self._ids[id(dist)]
 
     def ensure(self, tmax: NDArray[np.float64]) -> None:
-        """Make every table reach |t| <= tmax[i] (with head-room), extending all to a common length."""
-        need = np.ceil(np.asarray(tmax) / self.h).astype(int) + 4
-        length = int(need.max()) if need.size else 0
-        if length <= self.tables.shape[1]:
+        """Make every table reach |t| <= tmax[i] (with head-room), or its cf's cutoff."""
+        need = np.ceil(np.asarray(tmax) / self.h).astype(np.int64) + 4
+        need = np.where(self.cap >= 0, np.minimum(need, self.cap), need)
+        short = need > self.length
+        if not short.any():
             return
-        length = max(length, int(1.5 * self.tables.shape[1]))
-        old = self.tables
-        new = np.zeros((len(self.dists), length), dtype=np.complex128)
-        new[:, : old.shape[1]] = old
-        start = max(old.shape[1], 0)
-        for i, d in enumerate(self.dists):
-            t = (np.arange(start, length) - 1) * self.h[i]
-            new[i, start:] = np.exp(-1j * t * self.mu[i]) * d.cf(t)
-        self.tables = new
-        self.tmax = (length - 4) * self.h
+        for i in np.flatnonzero(short):
+            grow = int(need[i]) if self.cap[i] >= 0 else max(int(need[i]), int(1.5 * self.length[i]))
+            self.length[i] = _centred_table(self.dists[i], float(self.h[i]), grow).size
+        self._pack()
+
+    def _pack(self) -> None:
+        rows = [_centred_table(d, h, 0) for d, h in zip(self.dists, self.h, strict=True)]
+        self.length = np.array([r.size for r in rows], dtype=np.int64)
+        self.offset = np.concatenate([[0], np.cumsum(self.length)[:-1]]).astype(np.int64)
+        self.values = np.concatenate(rows) if rows else np.zeros(0, dtype=np.complex128)
+
+
+def _centred_table(dist: Distribution, h: float, length: int) -> NDArray[np.complex128]:
+    """psi(t) = exp(-i t mu) phi(t) at t = (j - 1) h, j = 0 .. at least ``length`` - 1, kept on ``dist``
+    and extended to ``length`` when it is too short (``length`` 0 only looks)."""
+    table = dist.__dict__.get("_cf_table")
+    if table is None or table.size == 0:
+        table = np.zeros(0, dtype=np.complex128)
+    if length > table.size:
+        start = table.size
+        t = (np.arange(start, length) - 1) * h
+        table = np.concatenate([table, np.exp(-1j * t * dist.mean()) * dist.cf(t)])
+        object.__setattr__(dist, "_cf_table", table)  # a cache; distributions are otherwise immutable
+    return table
 
 
 def _reach(tables: CFTables, table_of: NDArray[np.intp], scale: NDArray[np.float64], wmax: float) -> None:
@@ -74,9 +102,10 @@ def mixture_cf(
     """sum_m weights_m prod_k phi_k(coef_mk w) for every w."""
     _reach(tables, table_of, np.abs(coef), float(np.abs(w).max()) if w.size else 0.0)
     out = np.empty(w.shape, dtype=np.complex128)
+    shift = (coef * tables.mu[table_of]).sum(axis=-1) if coef.size else np.zeros(coef.shape[0])
     _kernels.mixture_cf_kernel(
-        np.ascontiguousarray(w, dtype=np.float64), weights, np.ascontiguousarray(coef), np.ascontiguousarray(table_of),
-        tables.tables, tables.h, tables.mu, out,
+        np.ascontiguousarray(w, dtype=np.float64), weights, np.ascontiguousarray(coef), shift,
+        np.ascontiguousarray(table_of), tables.values, tables.offset, tables.length, tables.h, out,
     )  # fmt: skip
     return out
 
@@ -96,8 +125,11 @@ def mixture_cf3(
         float(np.linalg.norm(w3, axis=1).max()) if w3.size else 0.0,
     )
     out = np.empty(w3.shape[0], dtype=np.complex128)
+    shift3 = (
+        (coef3 * tables.mu[table_of][:, None, :]).sum(axis=-1) if coef3.size else np.zeros((coef3.shape[0], 3))
+    )
     _kernels.mixture_cf3_kernel(
-        np.ascontiguousarray(w3), weights, np.ascontiguousarray(coef3), np.ascontiguousarray(table_of),
-        tables.tables, tables.h, tables.mu, out,
+        np.ascontiguousarray(w3), weights, np.ascontiguousarray(coef3), shift3,
+        np.ascontiguousarray(table_of), tables.values, tables.offset, tables.length, tables.h, out,
     )  # fmt: skip
     return out

@@ -25,8 +25,9 @@ configuration). Phi is inverted once:
   B(w) = 4 pi (sin(r|w|) - r|w| cos(r|w|)) / |w|^3 the transform of the ball.
 
 Errors reported with each component: ``truncation`` (absolute density, from the frequency series),
-``configuration`` (absolute density, the difference to a rule of half the order, an overestimate of the
-error of the full rule), ``tail_mass`` (probability in the lattice margins, outside the grid).
+``configuration`` and ``configuration_cdf`` (the largest difference in the density and in the cdf
+to a rule of half the order, an overestimate of the error of the full rule; an AccuracyWarning above
+2e-3 in the cdf), ``tail_mass`` (probability in the lattice margins, outside the grid).
 """
 
 from __future__ import annotations
@@ -53,6 +54,8 @@ ComplexArray = NDArray[np.complex128]
 
 #: a node is narrow when its conditional std is below this many lattice cells
 NARROW = 1.0
+#: above this difference in the cdf between the configuration rule and one of half its order, warn
+CONFIG_CDF_TOL = 2e-3
 #: the largest characteristic-function table (entries), which bounds the frequencies used
 TABLE_CAP = 1 << 22
 
@@ -233,8 +236,12 @@ def density(
     rtol: float = 1e-7,
     max_frequencies: int = 2**18,
     coarse: LinearCombination | None = None,
+    span: tuple[float, float] | str | None = None,
 ) -> ComponentResult:
-    """The exact density of one component on ``points`` grid points (see the module docstring)."""
+    """The exact density of one component on ``points`` grid points (see the module docstring).
+
+    The grid covers ``span`` (lo, hi) when given, the whole (bounded) support for ``"support"``, else
+    the support clipped to mean +- 8 std."""
     kap = lin.node_cumulants()
     mean, sd, skew, kurt = mixture_moments(kap, lin.weights)
     _mu_m, var_m = kap[:, 0], np.maximum(kap[:, 1], 0.0)
@@ -247,7 +254,12 @@ def density(
         edges = np.array([mean - width, mean, mean, mean + width])
         return ComponentResult(name, x, pdf, mean, 0.0, 0.0, 3.0, edges, np.array([0.0, 0.0, 1.0, 1.0]),
                                {"truncation": 0.0, "configuration": 0.0, "tail_mass": 0.0, "point_mass": True})  # fmt: skip
-    a, b = max(lo_sup, mean - 8 * sd), min(hi_sup, mean + 8 * sd)
+    if span is None:
+        a, b = max(lo_sup, mean - 8 * sd), min(hi_sup, mean + 8 * sd)
+    else:
+        a, b = (lo_sup, hi_sup) if isinstance(span, str) else span
+    if not (math.isfinite(a) and math.isfinite(b) and a < b):
+        raise ValueError(f"span must be two finite numbers lo < hi, not {span}")
     x = np.linspace(a, b, points)
     dx = (b - a) / (points - 1)  # the lattice cells are the output cells, plus margins
     n_grid = points
@@ -276,9 +288,12 @@ def density(
     kmax_all = max_frequencies
     if lin.coef.size and wide is not None:
         tables = wide.tables()
-        cmax = float(np.abs(wide.coef).max())
-        if cmax > 0:
-            kmax_all = int(min(kmax_all, TABLE_CAP * float(tables.h.min()) / (cmax * dk)))
+        assert wide._table_of is not None
+        reach = np.zeros(len(tables.dists))
+        np.maximum.at(reach, wide._table_of.ravel(), np.abs(wide.coef).ravel())
+        growing = (tables.cap < 0) & (reach > 0)  # Gaussian-tailed tables stop at their cutoff
+        if growing.any():
+            kmax_all = int(min(kmax_all, (TABLE_CAP * tables.h[growing] / (reach[growing] * dk)).min()))
 
     folded = np.zeros(size, dtype=np.complex128)
     k0, block, last = 0, k_first, math.inf
@@ -308,12 +323,24 @@ def density(
     if narrow.any():
         cells += _narrow_cells(lin, narrow, edges_lat, kap, dominant, rest_mu, rest_var, NARROW * dx) / dx
 
-    config_err = 0.0
+    config_err = config_cdf = 0.0
     if coarse is not None:
         ck = np.arange(0, min(k0, 4 * k_first))
         w = ck * dk
-        diff = lin.cf(w) - coarse.cf(w)
-        config_err = float(np.abs(diff * np.sinc(w * dx / (2 * math.pi))).sum() * 2 / period)
+        diff = (lin.cf(w) - coarse.cf(w)) * np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
+        diff *= np.where(ck == 0, 1.0, 2.0)
+        folded_diff = np.zeros(size, dtype=np.complex128)
+        np.add.at(folded_diff, ck % size, diff)
+        cells_diff = np.real(fft.fft(folded_diff)) / period
+        config_err = float(np.abs(cells_diff).max())
+        config_cdf = float(np.abs(np.cumsum(cells_diff)).max() * dx)
+        if config_cdf > CONFIG_CDF_TOL:
+            warnings.warn(
+                f"{name}: the configuration rule and one of half its order differ by {config_cdf:.2g} in "
+                f"the cdf; pass a higher order (or more qmc_points) for a converged answer",
+                AccuracyWarning,
+                stacklevel=3,
+            )
 
     negative = float(-cells[cells < 0].sum() * dx)
     cells = np.maximum(cells, 0.0)
@@ -325,12 +352,14 @@ def density(
     error = {
         "truncation": last,
         "configuration": config_err,
+        "configuration_cdf": config_cdf,
         "tail_mass": max(tail, 0.0),
         "negative_mass_clipped": negative,
         "frequencies": int(k0),
         "narrow_weight": float(lin.weights[narrow].sum()),
         "converged": converged,
         "lattice_cells": int(size),
+        "support": (lo_sup, hi_sup),
     }
     return ComponentResult(name, x, inner, mean, sd, skew, kurt, edges_lat, cdf_edges, error)
 
@@ -345,6 +374,44 @@ def _ball_transform(r: float, wn: FloatArray) -> FloatArray:
     zl = z[~small]
     out[~small] = 4 * math.pi * r**3 * (np.sin(zl) - zl * np.cos(zl)) / zl**3
     return out
+
+
+#: the most cf evaluations (nodes x inputs x 3D frequencies) the envelope's Parseval sum may take;
+#: beyond it (a random configuration with many nodes) the first-order model is sampled instead
+ENVELOPE_WORK = 4e9
+
+
+def _sampled_envelope(lin3: LinearCombination, radius: float, atol: float, seed: int = 0) -> Envelope:
+    """P(|y| <= radius) by sampling the first-order model itself: nodes by their weights, then every
+    input from the distribution that holds there; reported with its standard error (and a warning
+    when that exceeds ``atol``)."""
+    rng = np.random.default_rng(seed)
+    n_total = 4_000_000
+    hits = 0
+    p_nodes = lin3.weights / lin3.weights.sum()
+    for start in range(0, n_total, 500_000):
+        n = min(500_000, n_total - start)
+        m = rng.choice(p_nodes.size, size=n, p=p_nodes)
+        y = np.zeros((n, 3))
+        for k, choices in enumerate(lin3.dists):
+            which = lin3.which[m, k]
+            e = np.empty(n)
+            for ci, dist in enumerate(choices):
+                sel = which == ci
+                if sel.any():
+                    e[sel] = dist.sample(rng, int(sel.sum()))
+            y += lin3.coef[m, :, k] * e[:, None]
+        hits += int((np.einsum("ij,ij->i", y, y) <= radius * radius).sum())
+    p = hits / n_total
+    se = math.sqrt(max(p * (1 - p), 1.0 / n_total) / n_total)
+    if se > atol:
+        warnings.warn(
+            f"envelope probability: too many configuration nodes for the 3D series; sampled the first-order "
+            f"model instead ({n_total:,} draws), standard error {se:.2g}",
+            AccuracyWarning,
+            stacklevel=3,
+        )
+    return Envelope(radius, p, error=se, standard_error=se)
 
 
 def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1e-6) -> Envelope:
@@ -385,9 +452,14 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
         phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)  # type: ignore[arg-type]
         return float(np.real(phi @ (mult * ball))) / float(np.prod(period))
 
+    work = M * max(len(lin3.dists), 1) * np.prod(2 * kmax + 1) / 2
+    if work > ENVELOPE_WORK:
+        return _sampled_envelope(lin3, radius, atol)
     prob = parseval(kmax)
     change = math.inf
     while change > atol and np.prod(2 * kmax + 1) < 4_000_000:
+        if M * max(len(lin3.dists), 1) * np.prod(4 * kmax + 1) / 2 > ENVELOPE_WORK:
+            break
         kmax = kmax * 2
         new = parseval(kmax)
         change, prob = abs(new - prob), new
@@ -411,8 +483,10 @@ def propagate_exact(
     coarse_nodes: ConfigurationNodes | None = None,
     coarse_jac: FloatArray | None = None,
     rtol: float = 1e-7,
+    spans: dict[str, tuple[float, float] | str] | None = None,
 ) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
-    """All requested components (and the envelope) from the error Jacobian at the nodes, (M, 6, 5n)."""
+    """All requested components (and the envelope) from the error Jacobian at the nodes, (M, 6, 5n);
+    ``spans`` optionally fixes the grid of some components (SI units)."""
     t0 = time.perf_counter()
     out = {}
     for name in components:
@@ -421,7 +495,8 @@ def propagate_exact(
         coarse = None
         if coarse_nodes is not None and coarse_jac is not None:
             coarse = LinearCombination.from_model(coarse_jac[:, row, :], model, coarse_nodes)
-        out[name] = density(lin, name, points=points, rtol=rtol, coarse=coarse)
+        span = (spans or {}).get(name)
+        out[name] = density(lin, name, points=points, rtol=rtol, coarse=coarse, span=span)
     env = None
     if envelope is not None:
         lin3 = LinearCombination.from_model(jac[:, :3, :], model, nodes)
