@@ -27,16 +27,18 @@ def component_figure(
     check: tuple[np.ndarray, np.ndarray, int] | None = None,
     title: str = "",
     quantiles: dict[str, float] | None = None,
+    labels: tuple[str, str] = ("exact (mixed distributions)", "Gaussian (same mean and variance)"),
 ) -> Path:
-    """The exact density, its Gaussian twin and, optionally, a Monte Carlo histogram (x, density, n)."""
+    """The exact density, its Gaussian twin (or another comparison, named by ``labels``) and,
+    optionally, a Monte Carlo histogram (x, density, n)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     if check is not None:
         cx, cy, n = check
         ax.fill_between(cx, cy, step="mid", color="0.85", label=f"Monte Carlo, nonlinear (n = {n:,})")
-    ax.plot(x, exact, color="C0", lw=2, label="exact (mixed distributions)")
+    ax.plot(x, exact, color="C0", lw=2, label=labels[0])
     if gaussian is not None:
-        ax.plot(x, gaussian, color="C3", lw=1.5, ls="--", label="Gaussian (same mean and variance)")
+        ax.plot(x, gaussian, color="C3", lw=1.5, ls="--", label=labels[1])
     for label, value in (quantiles or {}).items():
         ax.axvline(value, color="0.4", lw=0.8, ls=":")
         ax.annotate(
@@ -54,3 +56,73 @@ def component_figure(
     plt.close(fig)
     tmp.replace(out)
     return out
+
+
+def _save(fig: Any, path: str | Path) -> Path:
+    plt = _pyplot()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.part.png")
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    tmp.replace(out)
+    return out
+
+
+def map_figure(
+    path: str | Path, axes: list[np.ndarray], axis_labels: list[str], values: np.ndarray, label: str, title: str
+) -> Path:
+    """A line over one joint, or a heat map with a colour bar over two (values shaped like the grid)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), layout="constrained")
+    if len(axes) == 1:
+        ax.plot(axes[0], values.ravel(), color="C0", lw=2)
+        ax.set_xlabel(axis_labels[0])
+        ax.set_ylabel(label)
+    else:
+        grid = values.reshape(axes[0].size, axes[1].size).T
+        mesh = ax.pcolormesh(axes[0], axes[1], grid, shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set_xlabel(axis_labels[0])
+        ax.set_ylabel(axis_labels[1])
+    ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def cartesian_figure(path: str | Path, xyz: np.ndarray, values: np.ndarray, unit: str, label: str, title: str) -> Path:
+    """Tool positions (x, y in the base frame, z as marker order) coloured by ``values``."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8), layout="constrained")
+    sc = ax.scatter(xyz[:, 0], xyz[:, 1], c=values, s=14, cmap="viridis")
+    fig.colorbar(sc, ax=ax, label=label)
+    ax.set_xlabel(f"x [{unit}]")
+    ax.set_ylabel(f"y [{unit}]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def band_figure(
+    path: str | Path, s: np.ndarray, mean: np.ndarray, lo: np.ndarray, hi: np.ndarray, label: str, band: str, title: str
+) -> Path:
+    """The mean of a component along a path with a quantile band."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    ax.fill_between(s, lo, hi, color="C0", alpha=0.25, label=band)
+    ax.plot(s, mean, color="C0", lw=2, label="mean")
+    ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_xlabel("path parameter s (0 = start, 1 = end)")
+    ax.set_ylabel(label)
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def bar_figure(path: str | Path, labels: list[str], shares: np.ndarray, title: str) -> Path:
+    """Ranked horizontal bars: each parameter's share of a component's variance, in percent."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 0.8 + 0.28 * len(labels)), layout="constrained")
+    ax.barh(labels[::-1], 100 * shares[::-1], color="C0")
+    ax.set_xlabel("share of the variance [%]")
+    ax.set_title(title, fontsize=10)
+    return _save(fig, path)
