@@ -321,5 +321,290 @@ def demo_cmd(out_dir: str, check: int) -> None:
     )
 
 
+@main.command("reproduce")
+@click.argument("work", type=click.Choice(["thesis"]))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option(
+    "--chapter", "chapters", type=click.Choice(["4", "5", "6"]), multiple=True,
+    help="only these chapters (repeatable; default all three)",
+)  # fmt: skip
+@click.option(
+    "--domain", "domains", type=click.Choice(["horizontal", "inclined", "vertical", "whole"]), multiple=True,
+    help="only these sub-domains (repeatable; default all four)",
+)  # fmt: skip
+@click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
+@click.option("--quiet", is_flag=True, help="no progress bar or per-study lines")
+@_user_errors
+def reproduce_cmd(
+    work: str, out_dir: str, chapters: tuple[str, ...], domains: tuple[str, ...], points: int, quiet: bool
+) -> None:
+    """Recompute the thesis' figures 4.3-4.14, 5.4-5.15 and chapter 6 (fig6_<component>_<domain>):
+    a CSV (x, mixed, normal) and a PNG each, with figures.json and figures.md."""
+    from robacc.report.reproduce import reproduce_thesis
+
+    chosen = tuple(sorted(int(c) for c in chapters)) or (4, 5, 6)
+    rows = reproduce_thesis(out_dir, chosen, points=points, quiet=quiet, echo=None if quiet else click.echo,
+                            domains=domains or None)  # fmt: skip
+    if not quiet:
+        click.echo(f"wrote {2 * len(rows) + 2} files to {Path(out_dir).resolve()}/")
+
+
+def parse_joints(text: str, key: str) -> list[int]:
+    """``q2,q3`` or ``2,3`` to 0-based joint indices."""
+    out = []
+    for part in text.split(","):
+        t = part.strip().lower().removeprefix("q")
+        if not t.isdigit() or int(t) < 1:
+            raise InputError("must be joints like q2 or q2,q3", key=key, value=text)
+        out.append(int(t) - 1)
+    return out
+
+
+@main.command("map")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--over", required=True, help="one or two joints to sweep, e.g. q2 or q2,q3")
+@click.option("--steps", type=click.IntRange(min=2), default=25, show_default=True, help="grid values per joint")
+@click.option("--level", type=float, default=0.99865, show_default=True, help="the quantile to map")
+@click.option("--envelope", type=float, default=None, help="also map P(|dP| <= R), R in the study's length unit")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--quiet", is_flag=True)
+@_user_errors
+def map_cmd(study: str, over: str, steps: int, level: float, envelope: float | None, out_dir: str, quiet: bool) -> None:
+    """Mean, std and a quantile of each component (and the envelope probability) over a grid of one or
+    two joints, the others at the study's configuration or mid-range: map.csv and heat maps."""
+    from robacc.report.analyses import write_map
+    from robacc.study import load_study
+
+    s = load_study(study)
+    r = None if envelope is None else s.units.to_si(envelope, "length")
+    files = write_map(s, parse_joints(over, "--over"), steps, Path(out_dir), level=level, envelope=r, quiet=quiet)
+    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+
+
+@main.command("trajectory")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--waypoints", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="CSV with columns q1..qn (study units), one row per waypoint")
+@click.option("--to", "to_q", default=None, help="end of a straight joint path from the study's q, e.g. 0,30,-60")
+@click.option("--steps", type=click.IntRange(min=2), default=50, show_default=True)
+@click.option("--level", type=float, default=0.9973, show_default=True, help="central probability of the band")
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--quiet", is_flag=True)
+@_user_errors
+def trajectory_cmd(study: str, waypoints: str | None, to_q: str | None, steps: int, level: float, out_dir: str,
+                   quiet: bool) -> None:  # fmt: skip
+    """The error distribution along a joint path: trajectory.csv and a quantile band per component."""
+    from robacc.report.analyses import joint_kinds, read_waypoints, write_trajectory
+    from robacc.study import load_study
+
+    s = load_study(study)
+    if (waypoints is None) == (to_q is None):
+        raise InputError("give either --waypoints FILE or --to Q", key="--waypoints")
+    if waypoints is not None:
+        path = read_waypoints(Path(waypoints), s.robot.n, s.units, joint_kinds(s))
+    else:
+        if s.workspace.q is None:
+            raise InputError("--to needs a study with a fixed configuration q as the start", key="--to")
+        end = parse_q(str(to_q), s.robot, s.units)
+        path = np.stack([np.asarray(s.workspace.q), end])
+    if not 0 < level < 1:
+        raise InputError("must lie strictly between 0 and 1", key="--level", value=level)
+    files = write_trajectory(s, path, steps, Path(out_dir), level=level, quiet=quiet)
+    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+
+
+@main.command("sensitivity")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--no-tails", is_flag=True, help="skip the quantile change (one propagation per parameter)")
+@click.option("--level", type=float, default=0.99865, show_default=True)
+@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False), help="sensitivity.csv and bar charts")
+@_user_errors
+def sensitivity_cmd(study: str, no_tails: bool, level: float, out_dir: str | None) -> None:
+    """Each parameter's share of each component's variance (its first-order Sobol index) and of its tail."""
+    from robacc.report.analyses import write_sensitivity
+    from robacc.study import load_study
+
+    text, files = write_sensitivity(load_study(study), Path(out_dir) if out_dir else None, tails=not no_tails,
+                                    level=level)  # fmt: skip
+    click.echo(text)
+    if files:
+        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")  # type: ignore[arg-type]
+
+
+@main.command("compensate")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--by", default=None, help="joints whose intervals make the sub-workvolumes, e.g. q2,q3")
+@click.option("--cells", type=click.IntRange(min=1), default=4, show_default=True, help="intervals per joint")
+@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False))
+@_user_errors
+def compensate_cmd(study: str, by: str | None, cells: int, out_dir: str | None) -> None:
+    """The mean error of each sub-workvolume (compensation.csv) and the accuracy before and after."""
+    from robacc.report.analyses import write_compensation
+    from robacc.study import load_study
+
+    joints = tuple(parse_joints(by, "--by")) if by else None
+    text, files = write_compensation(load_study(study), joints, cells, Path(out_dir) if out_dir else None)
+    click.echo(text)
+    if files:
+        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")  # type: ignore[arg-type]
+
+
+@main.command("allocate")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--parameters", required=True, help="the parameters to tolerance, e.g. a2,d3,alpha2")
+@click.option("--envelope", type=float, default=None, help="radius R (study length unit) of P(|dP| <= R) >= P")
+@click.option("--probability", type=float, default=0.9973, show_default=True)
+@click.option("--limit", "limit_list", multiple=True, help="3-sigma limit of a component, e.g. dZ=0.2 (repeatable)")
+@click.option("--poses", type=click.IntRange(min=1), default=12, show_default=True,
+              help="configurations drawn from a random workspace to hold the requirement at")
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False), help="allocation.json")
+@_user_errors
+def allocate_cmd(study: str, parameters: str, envelope: float | None, probability: float, limit_list: tuple[str, ...],
+                 poses: int, out_file: str | None) -> None:  # fmt: skip
+    """The cheapest normal tolerances (cost sum 1 / sigma) that meet an accuracy requirement."""
+    from robacc.analysis.tolerance import allocate
+    from robacc.errors import ErrorModel
+    from robacc.report.files import json_text, write_atomic
+    from robacc.study import load_study
+
+    s = load_study(study)
+    names = [p.strip() for p in parameters.split(",") if p.strip()]
+    idx = list(ErrorModel.from_names(s.robot.n, dict.fromkeys(names, None)).entries)  # type: ignore[arg-type]
+    limits = {}
+    for item in limit_list:
+        comp, _, value = item.partition("=")
+        try:
+            v = float(value)
+        except ValueError:
+            raise InputError("must be COMPONENT=VALUE", key="--limit", value=item) from None
+        limits[comp.strip()] = s.units.to_si(v, s.units.kind_of_component(comp.strip()))
+    env = None if envelope is None else (s.units.to_si(envelope, "length"), probability)
+    a = allocate(s, idx, envelope=env, limits=limits, poses=poses)
+    u = s.units
+    for label, sig in a.sigmas.items():
+        kind = u.kind_of_parameter(label.rstrip("0123456789"))
+        click.echo(f"  {label:<8} sigma = {u.from_si(sig, kind):.4g} {u.of_parameter(label.rstrip('0123456789'))}")
+    if a.worst_probability is not None:
+        click.echo(f"verified: worst P(|dP| <= {envelope:g} {u.length}) = {a.worst_probability:.6f} over "
+                   f"{a.configurations.shape[0]} configurations (required {probability:g})")  # fmt: skip
+    for comp, v in a.worst_three_sigma.items():
+        click.echo(f"verified: worst 3 std of {comp} = {u.from_si(v, u.kind_of_component(comp)):.4g} {u.of_component(comp)}")
+    click.echo("requirement met" if a.success else "requirement NOT met: " + a.message)
+    if out_file:
+        write_atomic(out_file, json_text({"sigmas": {k: u.from_si(v, u.kind_of_parameter(k.rstrip("0123456789")))
+                                                     for k, v in a.sigmas.items()},
+                                          "cost": a.cost, "worst_probability": a.worst_probability,
+                                          "success": a.success, "optimal": a.optimal,
+                                          "units": {"length": u.length, "angle": u.angle}}))  # fmt: skip
+    if not a.success:
+        sys.exit(1)
+
+
+@main.command("iso9283")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--centre", required=True, help="cube centre x,y,z in the base frame (study length unit)")
+@click.option("--edge", type=float, required=True, help="cube edge length (study length unit)")
+@click.option("--samples", type=click.IntRange(min=100), default=200_000, show_default=True)
+@click.option("--linear", is_flag=True, help="sample the first-order model instead of the nonlinear kinematics")
+@SEED
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False), help="iso9283.json")
+@_user_errors
+def iso9283_cmd(study: str, centre: str, edge: float, samples: int, linear: bool, seed: int, out_file: str | None) -> None:
+    """Predicted ISO 9283 pose accuracy AP and repeatability RP at the test-cube poses P1-P5."""
+    from robacc.analysis.iso9283 import iso9283
+    from robacc.report.files import json_text, write_atomic
+    from robacc.study import load_study
+
+    s = load_study(study)
+    u = s.units
+    try:
+        c = np.array([u.to_si(float(v), "length") for v in centre.split(",")])
+    except ValueError:
+        raise InputError("must be three numbers x,y,z", key="--centre", value=centre) from None
+    if c.shape != (3,):
+        raise InputError("must be three numbers x,y,z", key="--centre", value=centre)
+    poses = iso9283(s, c, u.to_si(edge, "length"), samples=samples, seed=seed, linear=linear)
+    click.echo(f"ISO 9283 figures PREDICTED from the error model ({'first-order' if linear else 'nonlinear'} Monte "
+               f"Carlo, {samples:,} samples per pose), not measured; {u.length}")  # fmt: skip
+    click.echo("pose        x          y          z         AP        RP")
+    rows = []
+    for p in poses:
+        x, y, z = (u.from_si(v, "length") for v in p.position)
+        ap, rp = u.from_si(p.ap, "length"), u.from_si(p.rp, "length")
+        click.echo(f"{p.name:<4} {x:10.4g} {y:10.4g} {z:10.4g} {ap:9.4g} {rp:9.4g}")
+        rows.append({"pose": p.name, "position": [x, y, z], "AP": ap, "RP": rp,
+                     "AP_xyz": [u.from_si(v, "length") for v in p.ap_xyz],
+                     "l_mean": u.from_si(p.l_mean, "length"), "S_l": u.from_si(p.l_std, "length"),
+                     "AP_standard_error": u.from_si(p.ap_se, "length"),
+                     "RP_standard_error": u.from_si(p.rp_se, "length")})  # fmt: skip
+    if out_file:
+        write_atomic(out_file, json_text({"predicted": True, "samples": samples, "linear": linear, "poses": rows,
+                                          "units": {"length": u.length, "angle": u.angle}}))  # fmt: skip
+
+
+@main.command("calibrate")
+@click.argument("robot")
+@click.argument("measurements", type=click.Path(dir_okay=False, exists=True))
+@click.option("--out", "out_file", required=True, type=click.Path(dir_okay=False), help="the corrected robot file")
+@click.option("--length-unit", type=click.Choice(["m", "mm"]), default="m", show_default=True)
+@click.option("--angle-unit", type=click.Choice(["deg", "rad"]), default="deg", show_default=True)
+@click.option("--report", "report_file", default=None, type=click.Path(dir_okay=False), help="calibration.json")
+@_user_errors
+def calibrate_cmd(robot: str, measurements: str, out_file: str, length_unit: str, angle_unit: str,
+                  report_file: str | None) -> None:  # fmt: skip
+    """Identify ROBOT's geometric errors from MEASUREMENTS.csv (q1..qn, x, y, z) and write the corrected robot."""
+    from robacc.analysis.calibration import calibrate
+    from robacc.report.analyses import calibration_summary
+    from robacc.report.files import json_text, write_atomic
+    from robacc.robotfile import robot_to_toml
+    from robacc.units import Units
+
+    arm = resolve_robot(robot)
+    u = Units(length_unit, angle_unit)
+    kinds = ["angle" if r else "length" for r in arm.revolute]
+    q, p = _read_measurements(Path(measurements), arm.n, u, kinds)
+    cal = calibrate(arm, q, p)
+    info = calibration_summary(cal, u)
+    click.echo(f"{q.shape[0]} measured positions; {cal.rank} of {5 * arm.n} parameter combinations identifiable")
+    click.echo(f"RMS |dP|: before {info['rms_before']:.4g} {u.length}, after {info['rms_after']:.4g} {u.length} "
+               f"(noise sigma {info['noise_sigma']:.3g} {u.length})")  # fmt: skip
+    click.echo(f"position error left by the calibration (propagated covariance), RMS over the poses: "
+               f"{info['remaining_position_std_rms']:.3g} {u.length}")  # fmt: skip
+    for combo in cal.unidentifiable:
+        click.echo(f"  not identifiable (held at zero): {combo}")
+    write_atomic(out_file, robot_to_toml(cal.robot, u, comment=f"{cal.robot.source}\nby robacc calibrate"))
+    if report_file:
+        write_atomic(report_file, json_text(info))
+    click.echo(f"wrote {Path(out_file).resolve()}")
+
+
+def _read_measurements(path: Path, n: int, units: Any, kinds: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    import csv
+
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {exc}", file=str(path)) from None
+    need = [f"q{j + 1}" for j in range(n)] + ["x", "y", "z"]
+    if not rows or any(k not in rows[0] for k in need):
+        raise InputError(f"needs the columns {','.join(need)}", file=str(path), key="header")
+    q = np.empty((len(rows), n))
+    p = np.empty((len(rows), 3))
+    for i, row in enumerate(rows):
+        for j, k in enumerate(need):
+            try:
+                v = float(row[k])
+            except (TypeError, ValueError):
+                raise InputError("must be a number", file=str(path), key=f"row {i + 2}, {k}", value=row[k]) from None
+            if not np.isfinite(v):
+                raise InputError("must be finite", file=str(path), key=f"row {i + 2}, {k}", value=row[k])
+            if j < n:
+                q[i, j] = units.to_si(v, kinds[j])
+            else:
+                p[i, j - n] = units.to_si(v, "length")
+    return q, p
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

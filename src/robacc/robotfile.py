@@ -10,6 +10,8 @@ joint vectors; and ``convention = "mdh"`` for a table in Craig's modified DH for
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -153,3 +155,42 @@ def _placement(tab: Table, key: str, units: Units) -> np.ndarray:
     rpy = [units.to_si(v, "angle") for v in sub.numbers("rpy", [0.0, 0.0, 0.0], length=3)]
     sub.done()
     return transform_from_xyz_rpy(xyz, rpy)
+
+
+def rpy_from_matrix(rot: np.ndarray) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), the inverse of
+    :func:`~robacc.kinematics.transform_from_xyz_rpy` (pitch in [-pi/2, pi/2])."""
+    r = np.asarray(rot, dtype=float)
+    pitch = -math.asin(max(-1.0, min(1.0, float(r[2, 0]))))
+    return math.atan2(float(r[2, 1]), float(r[2, 2])), pitch, math.atan2(float(r[1, 0]), float(r[0, 0]))
+
+
+def robot_to_toml(robot: Robot, units: Units | None = None, comment: str = "") -> str:
+    """A robot file (docs/study-format.md) for ``robot``, in ``units`` (default m and deg), such that
+    :func:`load_robot` gives back the same kinematics (12 significant digits)."""
+    u = units or Units("m", "deg")
+    lines = [f"# {line}" for line in comment.splitlines()] if comment else []
+    lines += ["[units]", f'length = "{u.length}"', f'angle = "{u.angle}"', "", "[robot]"]
+    lines.append(f"name = {json.dumps(robot.name)}")
+    if robot.source:
+        lines.append(f"source = {json.dumps(robot.source)}")
+    for link in robot.links:
+        lines += ["", "[[robot.link]]", f'joint = "{link.joint}"']
+        for name, value in zip(PARAMETERS, link.params, strict=True):
+            lines.append(f"{name} = {u.from_si(value, Units.kind_of_parameter(name)):.12g}")
+        if link.limits is not None and all(math.isfinite(v) for v in link.limits):
+            kind = "angle" if link.joint == "revolute" else "length"
+            lo, hi = (u.from_si(v, kind) for v in link.limits)
+            lines.append(f"limits = [{lo:.12g}, {hi:.12g}]")
+    for key, mat in (("base", robot.base), ("tool", robot.tool)):
+        if not np.allclose(mat, np.eye(4), atol=0):
+            xyz = [u.from_si(v, "length") for v in mat[:3, 3]]
+            rpy = [u.from_si(v, "angle") for v in rpy_from_matrix(mat[:3, :3])]
+            lines += ["", f"[robot.{key}]", "xyz = [" + ", ".join(f"{v:.12g}" for v in xyz) + "]",
+                      "rpy = [" + ", ".join(f"{v:.12g}" for v in rpy) + "]"]  # fmt: skip
+    if robot.configurations:
+        lines += ["", "[robot.configurations]"]
+        for key, q in robot.configurations.items():
+            vals = [u.from_si(v, "angle" if lk.joint == "revolute" else "length") for v, lk in zip(q, robot.links, strict=True)]
+            lines.append(f"{key} = [" + ", ".join(f"{v:.12g}" for v in vals) + "]")
+    return "\n".join(lines) + "\n"

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from robacc.exceptions import InputError
 
@@ -43,10 +44,12 @@ class Units:
         """SI value of one file unit of ``kind`` ("length" or "angle")."""
         return _LENGTH[self.length] if kind == "length" else _ANGLE[self.angle]
 
-    def to_si(self, value: float, kind: str) -> float:
+    def to_si(self, value: Any, kind: str) -> Any:
+        """``value`` (a number or an array) in SI units."""
         return value * self.scale(kind)
 
-    def from_si(self, value: float, kind: str) -> float:
+    def from_si(self, value: Any, kind: str) -> Any:
+        """``value`` (a number or an array) from SI into these units."""
         return value / self.scale(kind)
 
     @staticmethod

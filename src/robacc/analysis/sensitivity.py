@@ -1,0 +1,120 @@
+"""Error apportionment: each parameter's share of each component's variance and tail quantile.
+
+For the first-order model y_c = sum_k J_ck e_k with independent errors at a fixed configuration,
+
+    Var y_c = sum_k J_ck^2 Var e_k,      share_ck = J_ck^2 Var e_k / Var y_c,
+
+and share_ck is exactly the first-order Sobol index S_k of e_k (y is additive in the e_k, so every
+higher-order index vanishes and the shares sum to one). Over a random configuration the law of total
+variance splits Var y_c = E_q[Var(y_c | q)] + Var_q(E[y_c | q]); share_ck is then parameter k's part of
+the first term, E_q[J_ck^2 Var e_k(q)] / Var y_c, and the second term, the spread of the conditional
+means over the workspace, is reported as its own row (``configuration``).
+
+The tail share is what removing an error buys: the change in the component's ``level`` quantile when
+parameter k is set exactly to its nominal value, by exact propagation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robacc.errors import ErrorModel, parameter_label
+from robacc.kinematics import COMPONENTS
+from robacc.quadrature import Boundary, configuration_nodes
+from robacc.study import Output, Study
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["Sensitivity", "sensitivity"]
+
+
+@dataclass(frozen=True)
+class Sensitivity:
+    """Shares per component. ``labels``: the nonzero parameters (theta2, ...); ``variance_share``:
+    component -> (K,) shares of Var y_c; ``configuration_share``: component -> share of the spread of
+    the conditional means (0 at a fixed configuration); ``variance``: component -> Var y_c (SI);
+    ``tail_change``: component -> (K,) q_level(all errors) - q_level(without error k), SI, or None."""
+
+    labels: list[str]
+    variance: dict[str, float]
+    variance_share: dict[str, FloatArray]
+    configuration_share: dict[str, float]
+    level: float
+    tail_change: dict[str, FloatArray] | None
+
+    def ranked(self, component: str) -> list[tuple[str, float, float | None]]:
+        """(label, variance share, tail change) from the largest share down."""
+        share = self.variance_share[component]
+        order = np.argsort(-share)
+        tails = self.tail_change[component] if self.tail_change else None
+        return [(self.labels[i], float(share[i]), None if tails is None else float(tails[i])) for i in order]
+
+
+def sensitivity(
+    study: Study,
+    components: tuple[str, ...] | None = None,
+    *,
+    tails: bool = True,
+    level: float = 0.99865,
+    order: int | None = None,
+) -> Sensitivity:
+    """Variance shares (closed form over the configuration rule) and, with ``tails``, the quantile
+    change of removing each error (exact propagation once per parameter and component)."""
+    comps = components or study.output.components
+    model = study.errors
+    active = model.active
+    ws = study.workspace
+    nodes = configuration_nodes(ws, [Boundary(j, v) for j, v in model.boundaries()], order=order)
+    jac = study.robot.error_jacobian(nodes.q)  # (M, 6, 5n)
+    mu = model.means(nodes.q)[:, active]  # (M, K)
+    var = model.variances(nodes.q)[:, active]
+    w = nodes.weights
+    variance: dict[str, float] = {}
+    share: dict[str, FloatArray] = {}
+    conf: dict[str, float] = {}
+    for c in comps:
+        row = jac[:, COMPONENTS.index(c), :][:, active]  # (M, K)
+        part = w @ (row**2 * var)  # E_q[J^2 var], (K,)
+        cond_mean = (row * mu).sum(axis=1)
+        spread = float(w @ cond_mean**2 - (w @ cond_mean) ** 2)
+        total = float(part.sum() + max(spread, 0.0))
+        variance[c] = total
+        share[c] = part / total if total > 0 else np.zeros(len(active))
+        conf[c] = max(spread, 0.0) / total if total > 0 else 0.0
+    tail = _tail_changes(study, comps, level) if tails and active else None
+    return Sensitivity([parameter_label(k) for k in active], variance, share, conf, level, tail)
+
+
+def _tail_changes(study: Study, comps: tuple[str, ...], level: float) -> dict[str, FloatArray]:
+    from robacc.propagation import propagate
+
+    out = Output(components=comps, quantiles=(level,))
+    base = propagate(replace(study, output=out), twin=False)
+    model = study.errors
+    changes = {c: np.zeros(len(model.active)) for c in comps}
+    for i, k in enumerate(model.active):
+        rest = ErrorModel(model.n, {kk: e for kk, e in model.entries.items() if kk != k})
+        if not rest.active:
+            for c in comps:
+                changes[c][i] = float(base[c].ppf(level))  # without it, nothing is left: the quantile is 0
+            continue
+        r = propagate(replace(study, errors=rest, output=out), twin=False)
+        for c in comps:
+            changes[c][i] = float(base[c].ppf(level)) - float(r[c].ppf(level))
+    return changes
+
+
+def sensitivity_rows(s: Sensitivity, units: Any) -> tuple[list[str], list[list[Any]]]:
+    """CSV rows: component, parameter, variance share, tail change (study units)."""
+    header = ["component", "parameter", "variance_share", f"q{s.level:g}_change"]
+    rows: list[list[Any]] = []
+    for c in s.variance_share:
+        kind = "angle" if c.startswith("delta") else "length"
+        for label, sh, tail in s.ranked(c):
+            rows.append([c, label, sh, "" if tail is None else units.from_si(tail, kind)])
+        rows.append([c, "configuration", s.configuration_share[c], ""])
+    return header, rows

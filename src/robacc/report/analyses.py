@@ -1,0 +1,195 @@
+"""Files and text for the analysis commands (map, trajectory, sensitivity, compensate, allocate,
+iso9283, calibrate): CSV and JSON in the study's units, figures, and a printed summary."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robacc.analysis import pointwise as pw
+from robacc.exceptions import InputError
+from robacc.kinematics import COMPONENTS
+from robacc.report.files import csv_text, json_text, write_atomic
+from robacc.report.plots import band_figure, bar_figure, cartesian_figure, map_figure
+from robacc.study import Study
+from robacc.units import Units
+
+
+def joint_kinds(study: Study) -> list[str]:
+    return ["angle" if r else "length" for r in study.robot.revolute]
+
+
+def _unit(units: Units, comp: str) -> str:
+    return units.angle if comp.startswith("delta") else units.length
+
+
+def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: float, envelope: float | None,
+              quiet: bool) -> list[Path]:  # fmt: skip
+    """map.csv and, per component, heat maps of mean, std and quantile over the joints and over the
+    reached Cartesian positions (and of the envelope probability)."""
+    q, axes = pw.grid_configurations(study, over, steps)
+    res = pw.pointwise(study, q, level=level, envelope=envelope, quiet=quiet, desc="map")
+    u = study.units
+    header, cols = pw.table_columns(res, u, joint_kinds(study))
+    files = [write_atomic(out / "map.csv", csv_text(header, cols))]
+    kinds = joint_kinds(study)
+    ax_si = [u.from_si(a, kinds[j]) for a, j in zip(axes, over, strict=True)]
+    ax_labels = [f"q{j + 1} [{u.angle if kinds[j] == 'angle' else u.length}]" for j in over]
+    xyz = u.from_si(res.position, "length")
+    for c in res.mean:
+        unit = _unit(u, c)
+        kind = "angle" if c.startswith("delta") else "length"
+        for stat, values in (("mean", res.mean[c]), ("std", res.std[c]), (f"q{level:g}", res.quantile[c])):
+            v = u.from_si(values, kind)
+            files.append(map_figure(out / f"map_{c}_{stat}.png", ax_si, ax_labels, v, f"{c} {stat} [{unit}]",
+                                    f"{study.robot.name}: {stat} of {c}"))  # fmt: skip
+        files.append(cartesian_figure(out / f"map_{c}_xy.png", xyz, u.from_si(res.std[c], kind), u.length,
+                                      f"{c} std [{unit}]", f"{study.robot.name}: std of {c} where the tool is"))  # fmt: skip
+    if res.envelope is not None:
+        r = u.from_si(res.radius, "length")
+        files.append(map_figure(out / "map_envelope.png", ax_si, ax_labels, res.envelope,
+                                f"P(|dP| <= {r:g} {u.length})", f"{study.robot.name}: envelope probability"))  # fmt: skip
+    return files
+
+
+def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
+    """Joint waypoints from a CSV with columns q1..qn (study units), one row per waypoint."""
+    try:
+        with path.open(newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {exc}", file=str(path)) from None
+    names = [f"q{j + 1}" for j in range(n)]
+    if not rows or any(k not in rows[0] for k in names):
+        raise InputError(f"needs the columns {','.join(names)}", file=str(path), key="header")
+    out = np.empty((len(rows), n))
+    for i, row in enumerate(rows):
+        for j, k in enumerate(names):
+            try:
+                v = float(row[k])
+            except (TypeError, ValueError):
+                raise InputError("must be a number", file=str(path), key=f"row {i + 2}, {k}", value=row[k]) from None
+            if not np.isfinite(v):
+                raise InputError("must be finite", file=str(path), key=f"row {i + 2}, {k}", value=row[k])
+            out[i, j] = units.to_si(v, kinds[j])
+    if len(rows) < 2:
+        raise InputError("a path needs at least two waypoints", file=str(path))
+    return out
+
+
+def densify(waypoints: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """``steps`` configurations along the piecewise-linear joint path, and their path parameter s in
+    [0, 1] (proportional to the joint-space length)."""
+    seg = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    total = cum[-1] if cum[-1] > 0 else 1.0
+    s = np.linspace(0.0, 1.0, steps)
+    q = np.stack([np.interp(s * total, cum, waypoints[:, j]) for j in range(waypoints.shape[1])], axis=1)
+    return q, s
+
+
+def write_trajectory(study: Study, waypoints: np.ndarray, steps: int, out: Path, *, level: float,
+                     quiet: bool) -> list[Path]:  # fmt: skip
+    """trajectory.csv (s, q, x, y, z, per component mean, std, low and high quantile) and a band plot
+    per component (the central ``level`` interval)."""
+    q, s = densify(waypoints, steps)
+    lo_level, hi_level = (1 - level) / 2, (1 + level) / 2
+    lo = pw.pointwise(study, q, level=lo_level, quiet=quiet, desc="path (low quantile)")
+    hi = pw.pointwise(study, q, level=hi_level, quiet=quiet, desc="path (high quantile)")
+    u = study.units
+    header, cols = pw.table_columns(hi, u, joint_kinds(study))
+    for c in lo.quantile:
+        kind = "angle" if c.startswith("delta") else "length"
+        header.append(f"{c}_q{lo_level:g}")
+        cols.append(u.from_si(lo.quantile[c], kind))
+    files = [write_atomic(out / "trajectory.csv", csv_text(["s", *header], [s, *cols]))]
+    for c in lo.mean:
+        kind = "angle" if c.startswith("delta") else "length"
+        files.append(band_figure(out / f"trajectory_{c}.png", s, u.from_si(lo.mean[c], kind), u.from_si(lo.quantile[c], kind),
+                                 u.from_si(hi.quantile[c], kind), f"{c} [{_unit(u, c)}]",
+                                 f"central {100 * level:g}% interval", f"{study.robot.name}: {c} along the path"))  # fmt: skip
+    return files
+
+
+def write_sensitivity(study: Study, out: Path | None, *, tails: bool, level: float) -> tuple[str, list[Path]]:
+    from robacc.analysis.sensitivity import sensitivity, sensitivity_rows
+
+    s = sensitivity(study, tails=tails, level=level)
+    u = study.units
+    lines = []
+    for c in s.variance_share:
+        lines.append(f"{c}: std {u.from_si(np.sqrt(s.variance[c]), 'angle' if c.startswith('delta') else 'length'):.4g} "
+                     f"{_unit(u, c)}; share of the variance (and change of the {level:g} quantile without it)")  # fmt: skip
+        for label, share, tail in s.ranked(c)[:10]:
+            kind = "angle" if c.startswith("delta") else "length"
+            extra = "" if tail is None else f"   {u.from_si(tail, kind):+.4g} {_unit(u, c)}"
+            lines.append(f"  {label:<8} {100 * share:6.2f} %{extra}")
+        if s.configuration_share[c] > 0:
+            lines.append(f"  {'(configuration: spread of the conditional means)':<8} {100 * s.configuration_share[c]:6.2f} %")
+    files: list[Path] = []
+    if out is not None:
+        header, rows = sensitivity_rows(s, u)
+        text = ",".join(header) + "\n" + "".join(",".join(str(v) for v in r) + "\n" for r in rows)
+        files.append(write_atomic(out / "sensitivity.csv", text))
+        for c in s.variance_share:
+            ranked = s.ranked(c)[:15]
+            files.append(bar_figure(out / f"sensitivity_{c}.png", [r[0] for r in ranked],
+                                    np.array([r[1] for r in ranked]), f"{study.robot.name}: who makes {c}"))  # fmt: skip
+    return "\n".join(lines), files
+
+
+def write_compensation(study: Study, by: tuple[int, ...] | None, cells: int, out: Path | None) -> tuple[str, list[Path]]:
+    from robacc.analysis.compensation import compensate, compensation_rows
+
+    c = compensate(study, by, cells)
+    u = study.units
+    mm = u.length
+    text = (
+        f"compensation by {', '.join(f'q{j + 1}' for j in c.by) or 'the fixed configuration'} "
+        f"({int(np.prod([e.size - 1 for e in c.edges])) if c.edges else 1} cells)\n"
+        f"  RMS |dP|:        before {u.from_si(c.rms_before, 'length'):.4g} {mm}, "
+        f"after {u.from_si(c.rms_after, 'length'):.4g} {mm}\n"
+        f"  {100 * c.level:g}% radius:  before {u.from_si(c.radius_before, 'length'):.4g} {mm}, after "
+        f"{u.from_si(c.radius_after, 'length'):.4g} {mm} (+- {u.from_si(c.radius_se, 'length'):.2g}, sampled)"
+    )
+    files: list[Path] = []
+    if out is not None:
+        header, rows = compensation_rows(c, u, joint_kinds(study))
+        files.append(write_atomic(out / "compensation.csv", csv_text(header, list(zip(*rows, strict=True)))))
+        files.append(write_atomic(out / "compensation.json", json_text({
+            "by": [f"q{j + 1}" for j in c.by], "rms_before": u.from_si(c.rms_before, "length"),
+            "rms_after": u.from_si(c.rms_after, "length"), "level": c.level,
+            "radius_before": u.from_si(c.radius_before, "length"), "radius_after": u.from_si(c.radius_after, "length"),
+            "radius_standard_error": u.from_si(c.radius_se, "length"), "units": {"length": u.length, "angle": u.angle},
+        })))  # fmt: skip
+    return text, files
+
+
+def components_ok(names: tuple[str, ...]) -> None:
+    for c in names:
+        if c not in COMPONENTS:
+            raise InputError(f"must be one of {', '.join(COMPONENTS)}", key="--component", value=c)
+
+
+def calibration_summary(cal: Any, units: Units) -> dict[str, Any]:
+    from robacc.errors import parameter_label
+
+    sd = np.sqrt(np.maximum(np.diag(cal.covariance), 0.0))
+    rows = []
+    for k, (e, s) in enumerate(zip(cal.errors, sd, strict=True)):
+        kind = Units.kind_of_parameter(parameter_label(k).rstrip("0123456789"))
+        rows.append({"parameter": parameter_label(k), "error": units.from_si(float(e), kind),
+                     "std": units.from_si(float(s), kind)})  # fmt: skip
+    return {
+        "identifiable": cal.rank,
+        "unidentifiable": cal.unidentifiable,
+        "rms_before": units.from_si(cal.rms_before, "length"),
+        "rms_after": units.from_si(cal.rms_after, "length"),
+        "noise_sigma": units.from_si(cal.sigma, "length"),
+        "remaining_position_std_rms": units.from_si(float(np.sqrt(np.mean(cal.remaining_std**2))), "length"),
+        "parameters": rows,
+        "units": {"length": units.length, "angle": units.angle},
+    }
