@@ -316,3 +316,35 @@ def test_examples_run(tmp_path: Path) -> None:
     r = _cli("compensate", GRAVITY, "--by", "q2,q3", "--cells", "3", "--out", str(tmp_path / "c"))
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "c" / "compensation.csv").read_text().startswith("q2_from,q2_to,q3_from,q3_to,dX_mean")
+
+
+def test_averaged_map_point_is_the_random_configuration_answer() -> None:
+    # --average: at each grid value of q2 the other joints are random over the study's ranges; a point
+    # equals the propagation over that sub-box, and its mean the first-order mean averaged by Monte Carlo
+    s = load_study(GRAVITY)
+    q, _ = grid_configurations(s, [1], 3)
+    res = pointwise(s, q[1:2], components=("dZ",), average=(0, 2))
+    ranges = np.array(s.workspace.ranges)
+    ranges[1] = q[1, 1]
+    sub = replace(s, workspace=Workspace.box(ranges), output=Output(components=("dZ",)))
+    r = propagate(sub, twin=False)
+    assert res.std["dZ"][0] == pytest.approx(r["dZ"].std, rel=1e-12)
+    rng = np.random.default_rng(2)
+    qs = sub.workspace.sample(rng, 200_000)
+    y = np.einsum("mj,mj->m", s.robot.error_jacobian(qs)[:, 2, :], s.errors.sample(qs, rng))
+    assert res.mean["dZ"][0] == pytest.approx(y.mean(), abs=4.5 * y.std() / math.sqrt(y.size))
+
+
+def test_docs_commands_for_allocation_and_iso9283(tmp_path: Path) -> None:
+    # the worked examples of docs/analyses.md, as written there (fewer ISO samples)
+    r = _cli("allocate", PUMA, "--parameters", "a2,d3,a3", "--envelope", "0.6", "--probability", "0.9973",
+             "--out", str(tmp_path / "alloc.json"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    out = json.loads((tmp_path / "alloc.json").read_text())
+    assert out["success"] and out["worst_probability"] >= 0.9973 and set(out["sigmas"]) == {"a2", "d3", "a3"}
+    r = _cli("iso9283", PUMA, "--centre", "596,-150,657", "--edge", "200", "--samples", "20000",
+             "--out", str(tmp_path / "iso.json"))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    iso = json.loads((tmp_path / "iso.json").read_text())
+    assert iso["predicted"] is True and [p["pose"] for p in iso["poses"]] == ["P1", "P2", "P3", "P4", "P5"]
+    assert "PREDICTED" in r.stdout

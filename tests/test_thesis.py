@@ -146,3 +146,20 @@ def test_cli_reproduce_one_chapter(tmp_path: Path) -> None:
     )  # fmt: skip
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.glob("*.csv")) == ["fig4_13.csv", "fig4_5.csv", "fig4_9.csv"]
+
+
+@pytest.mark.parametrize("name", ["thesis3dof_all15.toml", "puma560_workspace.toml"])
+def test_beyond_the_thesis_studies_against_monte_carlo(name: str) -> None:
+    # The two studies the thesis could not run: exact (default rules) against first-order Monte Carlo.
+    from robacc.study import load_study
+
+    s = load_study(str(Path(__file__).resolve().parent.parent / "examples" / name))
+    comps = ("dX", "dZ")
+    ex = propagate(s, twin=False, components=comps)
+    n = 300_000
+    mc = propagate(s, method="montecarlo", linear=True, samples=n, seed=3, components=comps)
+    for c in comps:
+        g = np.linspace(ex[c].x[0], ex[c].x[-1], 801)
+        ks = float(np.max(np.abs(ex[c].cdf(g) - mc[c].cdf(g))))
+        assert ks < 1.95 / np.sqrt(n) + 1e-3, (c, ks)  # + the exact rule's own configuration error
+        assert ex[c].std == pytest.approx(mc[c].std, rel=0.01)

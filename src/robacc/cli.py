@@ -349,6 +349,11 @@ def reproduce_cmd(
         click.echo(f"wrote {2 * len(rows) + 2} files to {Path(out_dir).resolve()}/")
 
 
+def _wrote(files: list[Path], out_dir: str | None) -> None:
+    if files and out_dir is not None:
+        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+
+
 def parse_joints(text: str, key: str) -> list[int]:
     """``q2,q3`` or ``2,3`` to 0-based joint indices."""
     out = []
@@ -366,19 +371,23 @@ def parse_joints(text: str, key: str) -> list[int]:
 @click.option("--steps", type=click.IntRange(min=2), default=25, show_default=True, help="grid values per joint")
 @click.option("--level", type=float, default=0.99865, show_default=True, help="the quantile to map")
 @click.option("--envelope", type=float, default=None, help="also map P(|dP| <= R), R in the study's length unit")
+@click.option("--average", is_flag=True, help="the other joints random over the study's ranges, not mid-range")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
 @click.option("--quiet", is_flag=True)
 @_user_errors
-def map_cmd(study: str, over: str, steps: int, level: float, envelope: float | None, out_dir: str, quiet: bool) -> None:
+def map_cmd(study: str, over: str, steps: int, level: float, envelope: float | None, average: bool, out_dir: str,
+            quiet: bool) -> None:  # fmt: skip
     """Mean, std and a quantile of each component (and the envelope probability) over a grid of one or
-    two joints, the others at the study's configuration or mid-range: map.csv and heat maps."""
+    two joints, the others at the study's configuration, mid-range, or (--average) averaged over their
+    ranges: map.csv and heat maps."""
     from robacc.report.analyses import write_map
     from robacc.study import load_study
 
     s = load_study(study)
     r = None if envelope is None else s.units.to_si(envelope, "length")
-    files = write_map(s, parse_joints(over, "--over"), steps, Path(out_dir), level=level, envelope=r, quiet=quiet)
-    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+    files = write_map(s, parse_joints(over, "--over"), steps, Path(out_dir), level=level, envelope=r, quiet=quiet,
+                      average=average)  # fmt: skip
+    _wrote(files, out_dir)
 
 
 @main.command("trajectory")
@@ -410,7 +419,7 @@ def trajectory_cmd(study: str, waypoints: str | None, to_q: str | None, steps: i
     if not 0 < level < 1:
         raise InputError("must lie strictly between 0 and 1", key="--level", value=level)
     files = write_trajectory(s, path, steps, Path(out_dir), level=level, quiet=quiet)
-    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+    _wrote(files, out_dir)
 
 
 @main.command("sensitivity")
@@ -427,8 +436,7 @@ def sensitivity_cmd(study: str, no_tails: bool, level: float, out_dir: str | Non
     text, files = write_sensitivity(load_study(study), Path(out_dir) if out_dir else None, tails=not no_tails,
                                     level=level)  # fmt: skip
     click.echo(text)
-    if files:
-        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")  # type: ignore[arg-type]
+    _wrote(files, out_dir)
 
 
 @main.command("compensate")
@@ -445,8 +453,7 @@ def compensate_cmd(study: str, by: str | None, cells: int, out_dir: str | None) 
     joints = tuple(parse_joints(by, "--by")) if by else None
     text, files = write_compensation(load_study(study), joints, cells, Path(out_dir) if out_dir else None)
     click.echo(text)
-    if files:
-        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")  # type: ignore[arg-type]
+    _wrote(files, out_dir)
 
 
 @main.command("allocate")
@@ -554,7 +561,7 @@ def calibrate_cmd(robot: str, measurements: str, out_file: str, length_unit: str
                   report_file: str | None) -> None:  # fmt: skip
     """Identify ROBOT's geometric errors from MEASUREMENTS.csv (q1..qn, x, y, z) and write the corrected robot."""
     from robacc.analysis.calibration import calibrate
-    from robacc.report.analyses import calibration_summary
+    from robacc.report.analyses import calibration_summary, read_measurements
     from robacc.report.files import json_text, write_atomic
     from robacc.robotfile import robot_to_toml
     from robacc.units import Units
@@ -562,7 +569,7 @@ def calibrate_cmd(robot: str, measurements: str, out_file: str, length_unit: str
     arm = resolve_robot(robot)
     u = Units(length_unit, angle_unit)
     kinds = ["angle" if r else "length" for r in arm.revolute]
-    q, p = _read_measurements(Path(measurements), arm.n, u, kinds)
+    q, p = read_measurements(Path(measurements), arm.n, u, kinds)
     cal = calibrate(arm, q, p)
     info = calibration_summary(cal, u)
     click.echo(f"{q.shape[0]} measured positions; {cal.rank} of {5 * arm.n} parameter combinations identifiable")
@@ -576,34 +583,6 @@ def calibrate_cmd(robot: str, measurements: str, out_file: str, length_unit: str
     if report_file:
         write_atomic(report_file, json_text(info))
     click.echo(f"wrote {Path(out_file).resolve()}")
-
-
-def _read_measurements(path: Path, n: int, units: Any, kinds: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    import csv
-
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", file=str(path)) from None
-    need = [f"q{j + 1}" for j in range(n)] + ["x", "y", "z"]
-    if not rows or any(k not in rows[0] for k in need):
-        raise InputError(f"needs the columns {','.join(need)}", file=str(path), key="header")
-    q = np.empty((len(rows), n))
-    p = np.empty((len(rows), 3))
-    for i, row in enumerate(rows):
-        for j, k in enumerate(need):
-            try:
-                v = float(row[k])
-            except (TypeError, ValueError):
-                raise InputError("must be a number", file=str(path), key=f"row {i + 2}, {k}", value=row[k]) from None
-            if not np.isfinite(v):
-                raise InputError("must be finite", file=str(path), key=f"row {i + 2}, {k}", value=row[k])
-            if j < n:
-                q[i, j] = units.to_si(v, kinds[j])
-            else:
-                p[i, j - n] = units.to_si(v, "length")
-    return q, p
 
 
 if __name__ == "__main__":  # pragma: no cover

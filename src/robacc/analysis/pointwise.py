@@ -52,8 +52,13 @@ def pointwise(
     points: int = 201,
     quiet: bool = True,
     desc: str = "configurations",
+    average: tuple[int, ...] = (),
 ) -> PointwiseResult:
-    """Exact first-order figures of ``study``'s error model at each configuration of ``q`` (M, n)."""
+    """Exact first-order figures of ``study``'s error model at each configuration of ``q`` (M, n).
+
+    With ``average`` (0-based joints), those joints are not held at q's values but random over the
+    study's ranges (its restrictions kept): each point is then a random-configuration propagation, the
+    distribution averaged over them (thesis eq 3.34)."""
     from robacc.propagation import propagate
 
     qa = np.atleast_2d(np.asarray(q, dtype=float))
@@ -68,8 +73,18 @@ def pointwise(
     quant = {c: np.zeros(m) for c in comps}
     env = np.zeros(m) if envelope is not None else None
     out = Output(components=comps, quantiles=(level,), envelope=envelope)
+    if average and study.workspace.ranges is None:
+        raise InputError("averaging over joints needs a study with configuration ranges", key="--average")
     for i in progress(range(m), total=m, desc=desc, quiet=quiet):
-        s = replace(study, workspace=Workspace.fixed(qa[i]), output=out)
+        if average:
+            assert study.workspace.ranges is not None
+            ranges = np.array(study.workspace.ranges, dtype=float)
+            pinned = [j for j in range(qa.shape[1]) if j not in average]
+            ranges[pinned] = qa[i, pinned][:, None]
+            ws = Workspace.box(ranges, study.workspace.restrictions)
+        else:
+            ws = Workspace.fixed(qa[i])
+        s = replace(study, workspace=ws, output=out)
         r = propagate(s, twin=False, points=points)
         for c in comps:
             mean[c][i] = r[c].mean

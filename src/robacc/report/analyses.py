@@ -27,11 +27,13 @@ def _unit(units: Units, comp: str) -> str:
 
 
 def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: float, envelope: float | None,
-              quiet: bool) -> list[Path]:  # fmt: skip
+              quiet: bool, average: bool = False) -> list[Path]:  # fmt: skip
     """map.csv and, per component, heat maps of mean, std and quantile over the joints and over the
-    reached Cartesian positions (and of the envelope probability)."""
+    reached Cartesian positions (and of the envelope probability). With ``average`` the other joints
+    are random over the study's ranges at each grid point instead of held mid-range."""
     q, axes = pw.grid_configurations(study, over, steps)
-    res = pw.pointwise(study, q, level=level, envelope=envelope, quiet=quiet, desc="map")
+    others = tuple(j for j in range(study.robot.n) if j not in over) if average else ()
+    res = pw.pointwise(study, q, level=level, envelope=envelope, quiet=quiet, desc="map", average=others)
     u = study.units
     header, cols = pw.table_columns(res, u, joint_kinds(study))
     files = [write_atomic(out / "map.csv", csv_text(header, cols))]
@@ -55,29 +57,43 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
     return files
 
 
-def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
-    """Joint waypoints from a CSV with columns q1..qn (study units), one row per waypoint."""
+def read_numbers(path: Path, columns: list[str]) -> np.ndarray:
+    """The named columns of a CSV file with a header row, as floats (rows, columns); a missing column, a
+    non-number or a non-finite value is an InputError naming the file, row and column."""
     try:
         with path.open(newline="") as fh:
             rows = list(csv.DictReader(fh))
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read: {exc}", file=str(path)) from None
-    names = [f"q{j + 1}" for j in range(n)]
-    if not rows or any(k not in rows[0] for k in names):
-        raise InputError(f"needs the columns {','.join(names)}", file=str(path), key="header")
-    out = np.empty((len(rows), n))
+    if not rows or any(k not in rows[0] for k in columns):
+        raise InputError(f"needs the columns {','.join(columns)}", file=str(path), key="header")
+    out = np.empty((len(rows), len(columns)))
     for i, row in enumerate(rows):
-        for j, k in enumerate(names):
+        for j, k in enumerate(columns):
             try:
                 v = float(row[k])
             except (TypeError, ValueError):
                 raise InputError("must be a number", file=str(path), key=f"row {i + 2}, {k}", value=row[k]) from None
             if not np.isfinite(v):
                 raise InputError("must be finite", file=str(path), key=f"row {i + 2}, {k}", value=row[k])
-            out[i, j] = units.to_si(v, kinds[j])
-    if len(rows) < 2:
-        raise InputError("a path needs at least two waypoints", file=str(path))
+            out[i, j] = v
     return out
+
+
+def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
+    """Joint waypoints (SI) from a CSV with columns q1..qn (study units), one row per waypoint."""
+    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)])
+    if raw.shape[0] < 2:
+        raise InputError("a path needs at least two waypoints", file=str(path))
+    return np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
+
+
+def read_measurements(path: Path, n: int, units: Units, kinds: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Configurations (M, n) and measured tool positions (M, 3), SI, from a CSV with columns
+    q1..qn, x, y, z in ``units``."""
+    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)] + ["x", "y", "z"])
+    q = np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
+    return q, units.to_si(raw[:, n:], "length")
 
 
 def densify(waypoints: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:

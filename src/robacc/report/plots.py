@@ -49,13 +49,7 @@ def component_figure(
     ax.set_ylim(bottom=0)
     ax.set_title(title or f"Distribution of {name}", fontsize=10)
     ax.legend(fontsize=8, loc="best")
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.part.png")
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    tmp.replace(out)
-    return out
+    return _save(fig, path)
 
 
 def _save(fig: Any, path: str | Path) -> Path:
