@@ -267,3 +267,39 @@ def mixture_cf3_kernel(w3, weights, coef3, shift3, table_of, values, offset, len
             acc_re += weights[m] * (pr * c - pi * s)
             acc_im += weights[m] * (pr * s + pi * c)
         out[f] = complex(acc_re, acc_im)
+
+
+@njit(cache=True)
+def accumulate_kernel(y, centre, lo, hi, bins, sums, counts):  # pragma: no cover - compiled
+    """One pass over samples y (N,): add (y - centre)^1..4 to sums (4,), count y into the histogram
+    counts (bins + 2,) of [lo, hi) (index 0 below, bins + 1 above); returns (min, max) of y."""
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    s4 = 0.0
+    vmin = math.inf
+    vmax = -math.inf
+    scale = bins / (hi - lo)
+    for i in range(y.shape[0]):
+        v = y[i]
+        d = v - centre
+        d2 = d * d
+        s1 += d
+        s2 += d2
+        s3 += d2 * d
+        s4 += d2 * d2
+        vmin = min(vmin, v)
+        vmax = max(vmax, v)
+        f = (v - lo) * scale
+        if f < 0.0:
+            k = 0
+        elif f >= bins:
+            k = bins + 1
+        else:
+            k = int(f) + 1
+        counts[k] += 1
+    sums[0] += s1
+    sums[1] += s2
+    sums[2] += s3
+    sums[3] += s4
+    return vmin, vmax

@@ -289,14 +289,15 @@ def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int)
 )
 @click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
 @SEED
+@click.option("--quiet", is_flag=True, help="no progress bar")
 @_user_errors
-def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int) -> None:
+def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int, quiet: bool) -> None:
     """Everything for STUDY: summary.json, a CSV (x, exact, gaussian) and a figure per component."""
     from robacc.report.run import run_study
     from robacc.study import load_study
 
     files = run_study(
-        load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo
+        load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo, quiet=quiet
     )
     click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
 
@@ -304,8 +305,9 @@ def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int) -> Non
 @main.command("demo")
 @click.option("--out", "out_dir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
 @click.option("--check", type=click.IntRange(min=0), default=400_000, show_default=True)
+@click.option("--quiet", is_flag=True, help="no progress bar")
 @_user_errors
-def demo_cmd(out_dir: str, check: int) -> None:
+def demo_cmd(out_dir: str, check: int, quiet: bool) -> None:
     """Run robacc's main job on the built-in PUMA 560 study and write its results to OUT."""
     from importlib.resources import files
 
@@ -315,7 +317,7 @@ def demo_cmd(out_dir: str, check: int) -> None:
     path = files("robacc") / "studies" / "puma560_mixed.toml"
     study = load_study(str(path))
     click.echo(f"study: {path}\n{study.describe()}\n")
-    written = run_study(study, Path(out_dir), check=check, echo=click.echo)
+    written = run_study(study, Path(out_dir), check=check, echo=click.echo, quiet=quiet)
     click.echo(
         f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (summary.json, a CSV and a PNG per component)"
     )

@@ -195,7 +195,10 @@ class ErrorModel:
         """One draw of all 5n errors for each configuration q (M, n), shape (M, 5n)."""
         qa = np.asarray(q, dtype=np.float64).reshape(-1, self.n)
         out = np.zeros((qa.shape[0], 5 * self.n))
-        for k in self.entries:
+        for k, entry in self.entries.items():
+            if not isinstance(entry, Regions):  # one distribution everywhere: no selection needed
+                out[:, k] = entry.sample(rng, qa.shape[0])
+                continue
             which = self.assign(k, qa)
             for c, dist in enumerate(self.choices(k)):
                 mask = which == c

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +42,7 @@ def propagate(
     twin: bool = True,
     components: tuple[str, ...] | None = None,
     spans: dict[str, tuple[float, float] | str] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> Result:
     """The distribution of each requested end-effector error component of ``study``.
 
@@ -51,7 +53,7 @@ def propagate(
         Grid points per density (default 401).
     samples, seed, linear
         Monte Carlo only: sample count, seed, and whether to sample the first-order model instead of
-        the nonlinear kinematics.
+        the nonlinear kinematics; ``progress(n)`` is called after every block of n samples.
     order, qmc_points
         Configuration quadrature for a random configuration: Gauss-Legendre points per smooth piece
         (up to three free joints), or scrambled Sobol points (more joints).
@@ -91,7 +93,7 @@ def propagate(
             raise InputError("needs at least 2 samples", key="samples", value=samples)
         res, env, info = propagate_montecarlo(
             robot, ws, study.errors, comps, samples=samples, seed=seed, linear=linear,
-            points=points, envelope=study.output.envelope,
+            points=points, envelope=study.output.envelope, progress=progress,
         )  # fmt: skip
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
 

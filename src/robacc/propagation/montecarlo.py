@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robacc import _kernels
 from robacc.errors import ErrorModel
 from robacc.kinematics import COMPONENTS, Robot
 from robacc.propagation.result import ComponentResult, Envelope
@@ -55,7 +56,8 @@ def draw_block(
     e = model.sample(q, rng)
     if linear:
         return np.einsum("mij,mj->mi", robot.error_jacobian(q), e), q
-    nominal = robot.fkine(q)
+    # a fixed configuration has one nominal pose: computed once, not per sample
+    nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
     actual = robot.fkine(q, robot.params + e.reshape(size, robot.n, 5))
     dp = actual[:, :3, 3] - nominal[:, :3, 3]
     rel = actual[:, :3, :3] @ np.swapaxes(nominal[:, :3, :3], -1, -2)
@@ -76,12 +78,12 @@ class Accumulator:
     vmax: float = -math.inf
 
     def add(self, y: FloatArray) -> None:
-        d = y - self.centre
-        self.sums += [d.sum(), (d**2).sum(), (d**3).sum(), (d**4).sum()]
+        """Power sums, extremes and histogram counts of y, in one compiled pass."""
+        lo, hi = _kernels.accumulate_kernel(
+            np.ascontiguousarray(y, dtype=np.float64), self.centre, self.lo, self.hi, BINS, self.sums, self.counts
+        )
         self.n += y.size
-        self.vmin, self.vmax = min(self.vmin, float(y.min())), max(self.vmax, float(y.max()))
-        idx = np.floor((y - self.lo) / (self.hi - self.lo) * BINS).astype(np.int64) + 1
-        self.counts += np.bincount(np.clip(idx, 0, BINS + 1), minlength=BINS + 2)
+        self.vmin, self.vmax = min(self.vmin, lo), max(self.vmax, hi)
 
     def moments(self) -> tuple[float, float, float, float]:
         m1, m2, m3, m4 = self.sums / self.n

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from robacc.progress import Bar
 from robacc.propagation import Result, propagate
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.plots import component_figure
@@ -42,12 +43,16 @@ def run_study(
     points: int = 401,
     seed: int = 0,
     echo: Callable[[str], None] = print,
+    quiet: bool = False,
 ) -> dict[str, Path]:
     """Propagate ``study`` exactly (with its Gaussian twin), optionally check by Monte Carlo of the
     nonlinear kinematics, and write summary.json, COMPONENT.csv (x, exact, gaussian) and COMPONENT.png."""
     t0 = time.perf_counter()
     result = propagate(study, "exact", points=points, seed=seed)
-    mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points) if check else None
+    mc = None
+    if check:
+        with Bar(check, "Monte Carlo check", quiet=quiet) as update:
+            mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points, progress=update)
     files: dict[str, Path] = {}
     u = study.units
     for name, comp in result.components.items():

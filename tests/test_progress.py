@@ -1,0 +1,48 @@
+"""Progress reporting: callbacks count every sample; bars stay off pipes and with --quiet."""
+
+from __future__ import annotations
+
+import io
+import sys
+from importlib.resources import files
+from pathlib import Path
+
+from robacc.progress import Bar, progress
+from robacc.propagation import propagate
+from robacc.study import load_study
+
+PUMA = str(files("robacc") / "studies" / "puma560_mixed.toml")
+
+
+def test_monte_carlo_reports_every_sample() -> None:
+    seen: list[int] = []
+    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append)
+    assert sum(seen) == 150_000 and len(seen) == 3  # blocks of 65,536
+
+
+def test_bars_are_silent_off_a_terminal(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert list(progress(range(3), total=3, desc="x")) == [0, 1, 2]
+    with Bar(10, "y") as update:
+        update(10)
+    assert capsys.readouterr().err == ""
+
+
+class _Terminal(io.StringIO):
+    encoding = "utf-8"
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_run_shows_a_bar_on_a_terminal_and_not_with_quiet(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from robacc.report.run import run_study
+
+    for quiet in (False, True):
+        term = _Terminal()
+        monkeypatch.setattr(sys, "stderr", term)
+        run_study(load_study(PUMA), tmp_path, check=200_000, echo=lambda _: None, quiet=quiet)
+        monkeypatch.undo()
+        shown = term.getvalue()
+        assert ("Monte Carlo check" in shown) is not quiet, shown[:200]
+        if not quiet:
+            assert "200k/200k" in shown or "100%" in shown
