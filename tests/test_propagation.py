@@ -262,3 +262,20 @@ def test_configuration_nodes_against_monte_carlo_moments() -> None:
     est = float(nodes.weights @ g(nodes.q))
     mc = g(q)
     assert est == pytest.approx(mc.mean(), abs=4.5 * mc.std() / math.sqrt(mc.size))
+
+
+def test_monte_carlo_is_deterministic_with_its_thread_pipeline() -> None:
+    # blocks are drawn ahead in a thread pool; every block has its own seed, so repeated runs and the
+    # run's prefix agree exactly
+    from importlib.resources import files
+
+    from robacc.study import load_study
+
+    s = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
+    a = propagate(s, "montecarlo", samples=200_000, seed=11, components=("dX", "deltaZ"))
+    b = propagate(s, "montecarlo", samples=200_000, seed=11, components=("dX", "deltaZ"))
+    for c in ("dX", "deltaZ"):
+        assert a[c].mean == b[c].mean and a[c].std == b[c].std
+        np.testing.assert_array_equal(a[c].cdf_edges, b[c].cdf_edges)
+    c = propagate(s, "montecarlo", samples=200_000, seed=12, components=("dX",))
+    assert c["dX"].mean != a["dX"].mean

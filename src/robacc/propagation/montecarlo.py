@@ -17,9 +17,11 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +34,7 @@ from robacc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 BLOCK = 65_536
+T = TypeVar("T")
 BINS = 1 << 15
 
 
@@ -48,20 +51,34 @@ def rotation_vectors(r: FloatArray) -> FloatArray:
     return vee * scale[..., None]
 
 
-def draw_block(
-    robot: Robot, ws: Workspace, model: ErrorModel, rng: np.random.Generator, size: int, linear: bool
+def sample_block(
+    ws: Workspace, model: ErrorModel, rng: np.random.Generator, size: int
 ) -> tuple[FloatArray, FloatArray]:
-    """``size`` samples of the six errors, (size, 6), and their configurations (size, n)."""
+    """``size`` configurations (size, n) and parameter errors (size, 5n), drawn with ``rng``."""
     q = ws.sample(rng, size)
-    e = model.sample(q, rng)
+    return q, model.sample(q, rng)
+
+
+def evaluate_block(robot: Robot, ws: Workspace, q: FloatArray, e: FloatArray, linear: bool) -> FloatArray:
+    """The six errors (size, 6) of the sampled configurations and parameter errors: J e for the
+    first-order model, else the nonlinear pose difference (position, rotation vector)."""
+    size = q.shape[0]
     if linear:
-        return np.einsum("mij,mj->mi", robot.error_jacobian(q), e), q
+        return np.einsum("mij,mj->mi", robot.error_jacobian(q), e)
     # a fixed configuration has one nominal pose: computed once, not per sample
     nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
     actual = robot.fkine(q, robot.params + e.reshape(size, robot.n, 5))
     dp = actual[:, :3, 3] - nominal[:, :3, 3]
     rel = actual[:, :3, :3] @ np.swapaxes(nominal[:, :3, :3], -1, -2)
-    return np.concatenate([dp, rotation_vectors(rel)], axis=1), q
+    return np.concatenate([dp, rotation_vectors(rel)], axis=1)
+
+
+def draw_block(
+    robot: Robot, ws: Workspace, model: ErrorModel, rng: np.random.Generator, size: int, linear: bool
+) -> tuple[FloatArray, FloatArray]:
+    """``size`` samples of the six errors, (size, 6), and their configurations (size, n)."""
+    q, e = sample_block(ws, model, rng, size)
+    return evaluate_block(robot, ws, q, e, linear), q
 
 
 @dataclass
@@ -125,6 +142,27 @@ class Accumulator:
         )
 
 
+def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 2) -> Iterator[T]:
+    """func(item) for every item, in order, computed by a small thread pool at most ``ahead`` items in
+    advance: the next blocks' errors are drawn (numpy's samplers release the GIL) while the compiled
+    kinematics evaluate the current one in the calling thread, so no two compiled parallel kernels run
+    at once. Memory stays bounded, and the numbers do not depend on the threads: each block has its
+    own seed."""
+    with ThreadPoolExecutor(max_workers=ahead) as pool:
+        pending: deque[Future[T]] = deque()
+        it = iter(items)
+        for item in it:
+            pending.append(pool.submit(func, item))
+            if len(pending) >= ahead:
+                break
+        while pending:
+            result = pending.popleft().result()
+            nxt = next(it, None)
+            if nxt is not None:
+                pending.append(pool.submit(func, nxt))
+            yield result
+
+
 def propagate_montecarlo(
     robot: Robot,
     ws: Workspace,
@@ -147,10 +185,14 @@ def propagate_montecarlo(
     acc: list[Accumulator] = []
     inside = 0
     done = 0
-    for b in blocks if blocks is not None else range(nblocks):
+    order = list(blocks if blocks is not None else range(nblocks))
+
+    def draw(b: int) -> tuple[FloatArray, FloatArray]:
+        return sample_block(ws, model, np.random.default_rng(children[b]), BLOCK)
+
+    for b, (q_b, e_b) in zip(order, _in_order(draw, order), strict=True):
         size = min(BLOCK, samples - b * BLOCK)
-        y, _ = draw_block(robot, ws, model, np.random.default_rng(children[b]), BLOCK, linear)
-        y = y[:size]
+        y = evaluate_block(robot, ws, q_b, e_b, linear)[:size]
         if not acc:
             for r in rows:
                 m, s = float(y[:, r].mean()), float(y[:, r].std())
