@@ -330,8 +330,12 @@ class Beta(_Scipy):
         _check(lo < hi, "hi", hi, f"must be greater than lo = {lo}")
         _check(lo < mean < hi, "mean", mean, f"must lie strictly inside [lo, hi] = [{lo}, {hi}]")
         m = (mean - lo) / (hi - lo)
-        v = (sigma / (hi - lo)) ** 2
         _check(sigma > 0, "sigma", sigma, "must be positive")
+        ratio = sigma / (hi - lo)
+        _check(math.isfinite(ratio) and ratio < 0.5, "sigma", sigma,
+               f"is too large for a beta on [{lo}, {hi}] (at most half its width)")  # fmt: skip
+        v = ratio * ratio
+        _check(v > 0, "sigma", sigma, f"is too small against the width of [{lo}, {hi}]")
         _check(
             v < m * (1 - m),
             "sigma",
@@ -509,7 +513,9 @@ class Empirical(Distribution):
         _check(x.size >= 2, "samples", f"{x.size} values", "needs at least 2 measurements")
         _check(bool(np.all(np.isfinite(x))), "samples", "nan/inf", "must all be finite numbers")
         self.samples = x
-        m, s = float(x.mean()), float(x.std())
+        with np.errstate(over="ignore", invalid="ignore"):
+            m, s = float(x.mean()), float(x.std())
+        _check(math.isfinite(m) and math.isfinite(s * s), "samples", "huge values", "are too large to compute with")
         _check(s > 0, "samples", "all equal", "must not all be equal (use a fixed value instead)")
         if bandwidth is None:
             iqr = float(np.subtract(*np.percentile(x, [75, 25])))

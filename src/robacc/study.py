@@ -314,13 +314,21 @@ def _distribution(
 
     def make(build: Any) -> D.Distribution:
         try:
-            return build()
+            dist = build()
         except InputError as exc:
             if exc.file is not None:  # already located by a Table getter
                 raise
             raise tab.error(
                 exc.key or "dist", exc.message, tab.data.get(exc.key or "dist", exc.value)
             ) from None
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):
+                spread = float(dist.var() + dist.mean() ** 2)
+        except (OverflowError, ZeroDivisionError):
+            spread = math.inf
+        if not math.isfinite(spread) or spread > 1e100:  # a number no link parameter error can be
+            raise tab.error("dist", "its values are too large to compute with (mean^2 + variance overflows)")
+        return dist
 
     if family == "regions":
         if not allow_regions:
