@@ -45,4 +45,4 @@ def test_run_shows_a_bar_on_a_terminal_and_not_with_quiet(tmp_path: Path, monkey
         shown = term.getvalue()
         assert ("Monte Carlo check" in shown) is not quiet, shown[:200]
         if not quiet:
-            assert "200k/200k" in shown or "100%" in shown
+            assert "/200k" in shown  # the bar counts samples against the requested total

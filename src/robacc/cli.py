@@ -292,7 +292,7 @@ def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int)
 @click.option("--quiet", is_flag=True, help="no progress bar")
 @_user_errors
 def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int, quiet: bool) -> None:
-    """Everything for STUDY: summary.json, a CSV (x, exact, gaussian) and a figure per component."""
+    """Everything for STUDY: report.html, summary.json, a CSV (x, exact, gaussian) and a figure per component."""
     from robacc.report.run import run_study
     from robacc.study import load_study
 
@@ -319,7 +319,7 @@ def demo_cmd(out_dir: str, check: int, quiet: bool) -> None:
     click.echo(f"study: {path}\n{study.describe()}\n")
     written = run_study(study, Path(out_dir), check=check, echo=click.echo, quiet=quiet)
     click.echo(
-        f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (summary.json, a CSV and a PNG per component)"
+        f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (report.html, summary.json, a CSV and a PNG per component)"
     )
 
 

@@ -344,6 +344,10 @@ def density(
 
     negative = float(-cells[cells < 0].sum() * dx)
     cells = np.maximum(cells, 0.0)
+    # the density is zero beyond the support: what the series leaks there is truncation error
+    outside = (edges_lat[:-1] >= hi_sup) | (edges_lat[1:] <= lo_sup)
+    leaked = float(cells[outside].sum() * dx)
+    cells[outside] = 0.0
     total = float(cells.sum() * dx)
     cells /= total
     cdf_edges = np.concatenate([[0.0], np.cumsum(cells) * dx])
@@ -355,13 +359,17 @@ def density(
         "configuration_cdf": config_cdf,
         "tail_mass": max(tail, 0.0),
         "negative_mass_clipped": negative,
+        "outside_support_clipped": leaked,
         "frequencies": int(k0),
         "narrow_weight": float(lin.weights[narrow].sum()),
         "converged": converged,
         "lattice_cells": int(size),
         "support": (lo_sup, hi_sup),
     }
-    return ComponentResult(name, x, inner, mean, sd, skew, kurt, edges_lat, cdf_edges, error)
+    # the cdf reaches 0 and 1 at the support's ends: the edges of a cell that straddles one are moved
+    # onto it, so that no quantile falls outside the support
+    edges_out = np.clip(edges_lat, lo_sup, hi_sup)
+    return ComponentResult(name, x, inner, mean, sd, skew, kurt, edges_out, cdf_edges, error)
 
 
 def _ball_transform(r: float, wn: FloatArray) -> FloatArray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -10,6 +11,7 @@ from typing import Any
 from robacc.progress import Bar
 from robacc.propagation import Result, propagate
 from robacc.report.files import csv_text, json_text, write_atomic
+from robacc.report.html import report_html
 from robacc.report.plots import component_figure
 from robacc.study import Study
 from robacc.units import Units
@@ -80,6 +82,10 @@ def run_study(
     summary = full_summary(result, mc)
     summary["seconds_total"] = time.perf_counter() - t0
     files["summary.json"] = write_atomic(out / "summary.json", json_text(summary))
+    pngs = [files[f"{name}.png"] for name in result.components]
+    files["report.html"] = write_atomic(
+        out / "report.html", report_html(study, json.loads(json_text(summary)), pngs, time.perf_counter() - t0)
+    )
     echo(format_table(result, mc))
     return files
 
