@@ -277,6 +277,15 @@ def test_map_and_trajectory_commands(tmp_path: Path) -> None:
 
 
 def test_analysis_commands_reject_bad_input(tmp_path: Path) -> None:
+    bad_csv = tmp_path / "bad.csv"
+    bad_csv.write_text("q1,q2,q3,q4,q5,q6\n0,45,180,0,45,0\n0,x,180,0,45,0\n")
+    r = _cli("trajectory", PUMA, "--waypoints", str(bad_csv), "--out", str(tmp_path / "t"))
+    assert r.returncode == 2 and f"{bad_csv}: q2, line 3 = 'x': must be a number" in r.stderr, r.stderr
+    no_xyz = tmp_path / "no_xyz.csv"
+    no_xyz.write_text("q1,q2,q3,q4,q5,q6\n0,45,180,0,45,0\n")
+    r = _cli("calibrate", "puma560", str(no_xyz), "--out", str(tmp_path / "c.toml"))
+    assert r.returncode == 2 and f"{no_xyz}: x: no such column" in r.stderr, r.stderr
+    assert not (tmp_path / "c.toml").exists()
     for args in (["map", PUMA, "--over", "q9", "--out", str(tmp_path)],
                  ["map", PUMA, "--over", "x", "--out", str(tmp_path)],
                  ["allocate", PUMA, "--parameters", "zeta2", "--envelope", "0.5"],

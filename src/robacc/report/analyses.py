@@ -3,7 +3,6 @@ iso9283, calibrate): CSV and JSON in the study's units, figures, and a printed s
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Any
 
@@ -58,26 +57,12 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
 
 
 def read_numbers(path: Path, columns: list[str]) -> np.ndarray:
-    """The named columns of a CSV file with a header row, as floats (rows, columns); a missing column, a
-    non-number or a non-finite value is an InputError naming the file, row and column."""
-    try:
-        with path.open(newline="") as fh:
-            rows = list(csv.DictReader(fh))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read: {exc}", file=str(path)) from None
-    if not rows or any(k not in rows[0] for k in columns):
-        raise InputError(f"needs the columns {','.join(columns)}", file=str(path), key="header")
-    out = np.empty((len(rows), len(columns)))
-    for i, row in enumerate(rows):
-        for j, k in enumerate(columns):
-            try:
-                v = float(row[k])
-            except (TypeError, ValueError):
-                raise InputError("must be a number", file=str(path), key=f"row {i + 2}, {k}", value=row[k]) from None
-            if not np.isfinite(v):
-                raise InputError("must be finite", file=str(path), key=f"row {i + 2}, {k}", value=row[k])
-            out[i, j] = v
-    return out
+    """The named columns of a CSV file with a header row, as floats (rows, columns), by the reader
+    ``robacc fit`` uses (a missing column, a non-number or a non-finite value names file, column, line)."""
+    from robacc.fitting import read_csv_columns
+
+    data = read_csv_columns(path, columns)
+    return np.stack([data[c] for c in columns], axis=1)
 
 
 def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
