@@ -120,9 +120,14 @@ class Distribution(ABC):
         """(kappa1, kappa2, kappa3, kappa4): mean, variance, and the third and fourth cumulants.
 
         Cumulants of independent terms add, and kappa_n(a X) = a^n kappa_n(X), which is how propagation
-        gets the skewness and kurtosis of a linear combination exactly.
+        gets the skewness and kurtosis of a linear combination exactly. Computed once per distribution
+        (they are immutable) and kept.
         """
-        return self._cumulants()
+        cached = self.__dict__.get("_cumulants_cache")
+        if cached is None:
+            cached = tuple(float(v) for v in self._cumulants())
+            object.__setattr__(self, "_cumulants_cache", cached)
+        return cached
 
     def _cumulants(self) -> tuple[float, float, float, float]:
         # default: central moments of the density by quadrature (families override with closed forms)

@@ -91,26 +91,26 @@ class LinearCombination:
 
     def node_cumulants(self) -> FloatArray:
         """Conditional cumulants kappa_1..4 of y at every node, shape (M, 4)."""
-        out = np.zeros((self.weights.size, 4))
-        for k, choices in enumerate(self.dists):
-            kap = np.array([d.cumulants() for d in choices])  # (C, 4)
-            c = self.coef[:, k]
-            out += kap[self.which[:, k]] * np.stack([c, c**2, c**3, c**4], axis=-1)
-        return out
+        if not self.dists:
+            return np.zeros((self.weights.size, 4))
+        kaps = [np.array([d.cumulants() for d in choices]) for choices in self.dists]  # per k, (C, 4)
+        kap = np.stack([kp[self.which[:, k]] for k, kp in enumerate(kaps)], axis=1)  # (M, K, 4)
+        powers = self.coef[:, :, None] ** np.arange(1, 5)  # (M, K, 4): c, c^2, c^3, c^4
+        return (kap * powers).sum(axis=1)
 
     def support(self) -> tuple[float, float]:
-        lo = np.zeros(self.weights.size)
-        hi = np.zeros(self.weights.size)
-        for k, choices in enumerate(self.dists):
-            sup = np.array([d.support() for d in choices])[self.which[:, k]]  # (M, 2)
-            c = self.coef[:, k]
-            with np.errstate(invalid="ignore"):
-                a, b = c * sup[:, 0], c * sup[:, 1]
-            a = np.where(c == 0, 0.0, a)
-            b = np.where(c == 0, 0.0, b)
-            lo += np.minimum(a, b)
-            hi += np.maximum(a, b)
-        return float(lo.min()), float(hi.max())
+        """(lo, hi) of y over all nodes (infinite where an unbounded input has a nonzero coefficient)."""
+        if not self.dists:
+            return 0.0, 0.0
+        sups = [np.array([d.support() for d in choices]) for choices in self.dists]  # per k, (C, 2)
+        lo_k = np.stack([s[self.which[:, k], 0] for k, s in enumerate(sups)], axis=1)  # (M, K)
+        hi_k = np.stack([s[self.which[:, k], 1] for k, s in enumerate(sups)], axis=1)
+        c = self.coef
+        with np.errstate(invalid="ignore"):
+            a, b = c * lo_k, c * hi_k
+        a = np.where(c == 0, 0.0, a)
+        b = np.where(c == 0, 0.0, b)
+        return float(np.minimum(a, b).sum(axis=1).min()), float(np.maximum(a, b).sum(axis=1).max())
 
     def dominant_term(self, kap: FloatArray) -> tuple[NDArray[np.intp], FloatArray, FloatArray]:
         """Per node: the term with the largest variance, and the mean and variance of all the others."""
