@@ -22,7 +22,7 @@ the whole box (``whole``). Units are the thesis programs': m and rad.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 from robacc import models
@@ -156,7 +156,7 @@ def figures(chapters: tuple[int, ...] = (4, 5, 6)) -> Iterator[Figure]:
 
 
 def run_domain(
-    chapter: int, domain: str, points: int = 401, on_done: Callable[[str], None] | None = None
+    chapter: int, domain: str, points: int = 401
 ) -> dict[str, tuple[ComponentResult, ComponentResult]]:
     """Exact (mixed, normal) results of every component of one chapter and sub-domain, on one grid
     per component: the mixed model's support, the 5-sigma band the thesis plots over."""
@@ -167,6 +167,4 @@ def run_domain(
     rm = propagate(mixed, twin=False, points=points, spans=dict.fromkeys(comps, "support"))
     spans: dict[str, tuple[float, float] | str] = {c: tuple(rm[c].error["support"]) for c in comps}
     rn = propagate(normal, twin=False, points=points, spans=spans)
-    if on_done is not None:
-        on_done(f"chapter {chapter}, {domain}")
     return {c: (rm[c], rn[c]) for c in mixed.output.components}

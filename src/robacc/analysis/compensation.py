@@ -24,6 +24,7 @@ from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
 from robacc.quadrature import Boundary, configuration_nodes
 from robacc.study import Study
+from robacc.units import Units
 
 FloatArray = NDArray[np.float64]
 
@@ -134,6 +135,6 @@ def compensation_rows(c: Compensation, units: Any, joint_kinds: list[str]) -> tu
         row: list[Any] = []
         for j, e, i in zip(c.by, c.edges, idx, strict=True):
             row += [units.from_si(e[i], joint_kinds[j]), units.from_si(e[i + 1], joint_kinds[j])]
-        row += [units.from_si(v, "angle" if n.startswith("delta") else "length") for n, v in zip(COMPONENTS, m, strict=True)]
+        row += [units.from_si(v, Units.kind_of_component(n)) for n, v in zip(COMPONENTS, m, strict=True)]
         rows.append(row)
     return header, rows

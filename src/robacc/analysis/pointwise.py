@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
-from robacc.kinematics import COMPONENTS
 from robacc.progress import progress
 from robacc.study import Output, Study
+from robacc.units import Units
 from robacc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
@@ -150,16 +150,10 @@ def table_columns(res: PointwiseResult, units: Any, joint_kinds: list[str]) -> t
         header.append(axis)
         cols.append(units.from_si(res.position[:, i], "length"))
     for c in res.mean:
-        kind = "angle" if c.startswith("delta") else "length"
+        kind = Units.kind_of_component(c)
         header += [f"{c}_mean", f"{c}_std", f"{c}_q{res.level:g}"]
         cols += [units.from_si(v, kind) for v in (res.mean[c], res.std[c], res.quantile[c])]
     if res.envelope is not None:
         header.append(f"P(|dP|<={units.from_si(res.radius, 'length'):g})")
         cols.append(res.envelope)
     return header, cols
-
-
-def component_kind(c: str) -> str:
-    if c not in COMPONENTS:
-        raise InputError(f"must be one of {', '.join(COMPONENTS)}", key="component", value=c)
-    return "angle" if c.startswith("delta") else "length"

@@ -26,6 +26,7 @@ from robacc.errors import ErrorModel, parameter_label
 from robacc.kinematics import COMPONENTS
 from robacc.quadrature import Boundary, configuration_nodes
 from robacc.study import Output, Study
+from robacc.units import Units
 
 FloatArray = NDArray[np.float64]
 
@@ -113,7 +114,7 @@ def sensitivity_rows(s: Sensitivity, units: Any) -> tuple[list[str], list[list[A
     header = ["component", "parameter", "variance_share", f"q{s.level:g}_change"]
     rows: list[list[Any]] = []
     for c in s.variance_share:
-        kind = "angle" if c.startswith("delta") else "length"
+        kind = Units.kind_of_component(c)
         for label, sh, tail in s.ranked(c):
             rows.append([c, label, sh, "" if tail is None else units.from_si(tail, kind)])
         rows.append([c, "configuration", s.configuration_share[c], ""])

@@ -10,7 +10,6 @@ import numpy as np
 
 from robacc.analysis import pointwise as pw
 from robacc.exceptions import InputError
-from robacc.kinematics import COMPONENTS
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.plots import band_figure, bar_figure, cartesian_figure, map_figure
 from robacc.study import Study
@@ -19,10 +18,6 @@ from robacc.units import Units
 
 def joint_kinds(study: Study) -> list[str]:
     return ["angle" if r else "length" for r in study.robot.revolute]
-
-
-def _unit(units: Units, comp: str) -> str:
-    return units.angle if comp.startswith("delta") else units.length
 
 
 def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: float, envelope: float | None,
@@ -41,8 +36,8 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
     ax_labels = [f"q{j + 1} [{u.angle if kinds[j] == 'angle' else u.length}]" for j in over]
     xyz = u.from_si(res.position, "length")
     for c in res.mean:
-        unit = _unit(u, c)
-        kind = "angle" if c.startswith("delta") else "length"
+        unit = u.of_component(c)
+        kind = Units.kind_of_component(c)
         for stat, values in (("mean", res.mean[c]), ("std", res.std[c]), (f"q{level:g}", res.quantile[c])):
             v = u.from_si(values, kind)
             files.append(map_figure(out / f"map_{c}_{stat}.png", ax_si, ax_labels, v, f"{c} {stat} [{unit}]",
@@ -103,14 +98,14 @@ def write_trajectory(study: Study, waypoints: np.ndarray, steps: int, out: Path,
     u = study.units
     header, cols = pw.table_columns(hi, u, joint_kinds(study))
     for c in lo.quantile:
-        kind = "angle" if c.startswith("delta") else "length"
+        kind = Units.kind_of_component(c)
         header.append(f"{c}_q{lo_level:g}")
         cols.append(u.from_si(lo.quantile[c], kind))
     files = [write_atomic(out / "trajectory.csv", csv_text(["s", *header], [s, *cols]))]
     for c in lo.mean:
-        kind = "angle" if c.startswith("delta") else "length"
+        kind = Units.kind_of_component(c)
         files.append(band_figure(out / f"trajectory_{c}.png", s, u.from_si(lo.mean[c], kind), u.from_si(lo.quantile[c], kind),
-                                 u.from_si(hi.quantile[c], kind), f"{c} [{_unit(u, c)}]",
+                                 u.from_si(hi.quantile[c], kind), f"{c} [{u.of_component(c)}]",
                                  f"central {100 * level:g}% interval", f"{study.robot.name}: {c} along the path"))  # fmt: skip
     return files
 
@@ -122,11 +117,11 @@ def write_sensitivity(study: Study, out: Path | None, *, tails: bool, level: flo
     u = study.units
     lines = []
     for c in s.variance_share:
-        lines.append(f"{c}: std {u.from_si(np.sqrt(s.variance[c]), 'angle' if c.startswith('delta') else 'length'):.4g} "
-                     f"{_unit(u, c)}; share of the variance (and change of the {level:g} quantile without it)")  # fmt: skip
+        lines.append(f"{c}: std {u.from_si(np.sqrt(s.variance[c]), Units.kind_of_component(c)):.4g} "
+                     f"{u.of_component(c)}; share of the variance (and change of the {level:g} quantile without it)")  # fmt: skip
         for label, share, tail in s.ranked(c)[:10]:
-            kind = "angle" if c.startswith("delta") else "length"
-            extra = "" if tail is None else f"   {u.from_si(tail, kind):+.4g} {_unit(u, c)}"
+            kind = Units.kind_of_component(c)
+            extra = "" if tail is None else f"   {u.from_si(tail, kind):+.4g} {u.of_component(c)}"
             lines.append(f"  {label:<8} {100 * share:6.2f} %{extra}")
         if s.configuration_share[c] > 0:
             lines.append(f"  {'(configuration: spread of the conditional means)':<8} {100 * s.configuration_share[c]:6.2f} %")
@@ -167,12 +162,6 @@ def write_compensation(study: Study, by: tuple[int, ...] | None, cells: int, out
             "radius_standard_error": u.from_si(c.radius_se, "length"), "units": {"length": u.length, "angle": u.angle},
         })))  # fmt: skip
     return text, files
-
-
-def components_ok(names: tuple[str, ...]) -> None:
-    for c in names:
-        if c not in COMPONENTS:
-            raise InputError(f"must be one of {', '.join(COMPONENTS)}", key="--component", value=c)
 
 
 def calibration_summary(cal: Any, units: Units) -> dict[str, Any]:

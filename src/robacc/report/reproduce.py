@@ -20,7 +20,10 @@ from robacc.progress import progress
 from robacc.propagation.exact import AccuracyWarning
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.plots import component_figure
+from robacc.units import Units
 
+#: the thesis programs' units
+SI = Units("m", "rad")
 #: the one-sided 3-sigma level the thesis' tables quote
 TAIL = 0.99865
 
@@ -48,7 +51,7 @@ def reproduce_thesis(
         notes = sorted({str(w.message) for w in caught if issubclass(w.category, AccuracyWarning)})
         for fig in (f for f in figs if (f.chapter, f.domain) == (chapter, domain)):
             mixed, normal = results[fig.component]
-            unit = "m" if fig.component.startswith("d") and not fig.component.startswith("delta") else "rad"
+            unit = SI.of_component(fig.component)
             write_atomic(out_dir / f"{fig.name}.csv", csv_text(["x", "mixed", "normal"], [mixed.x, mixed.pdf, normal.pdf]))
             component_figure(
                 out_dir / f"{fig.name}.png", fig.component, unit, mixed.x, mixed.pdf, normal.pdf,
