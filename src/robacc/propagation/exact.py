@@ -89,14 +89,18 @@ class LinearCombination:
         )
         return cls(nodes.weights, coef, which, [model.choices(k) for k in active])
 
+    def input_cumulants(self) -> FloatArray:
+        """Cumulants kappa_1..4 of every input e_k at every node (the distribution that holds there),
+        shape (M, K, 4)."""
+        if not self.dists:
+            return np.zeros((self.weights.size, 0, 4))
+        kaps = [np.array([d.cumulants() for d in choices]) for choices in self.dists]  # per k, (C, 4)
+        return np.stack([kp[self.which[:, k]] for k, kp in enumerate(kaps)], axis=1)
+
     def node_cumulants(self) -> FloatArray:
         """Conditional cumulants kappa_1..4 of y at every node, shape (M, 4)."""
-        if not self.dists:
-            return np.zeros((self.weights.size, 4))
-        kaps = [np.array([d.cumulants() for d in choices]) for choices in self.dists]  # per k, (C, 4)
-        kap = np.stack([kp[self.which[:, k]] for k, kp in enumerate(kaps)], axis=1)  # (M, K, 4)
         powers = self.coef[:, :, None] ** np.arange(1, 5)  # (M, K, 4): c, c^2, c^3, c^4
-        return (kap * powers).sum(axis=1)
+        return (self.input_cumulants() * powers).sum(axis=1)
 
     def support(self) -> tuple[float, float]:
         """(lo, hi) of y over all nodes (infinite where an unbounded input has a nonzero coefficient)."""
@@ -117,12 +121,9 @@ class LinearCombination:
         m = self.weights.size
         if not self.dists:
             return np.zeros(m, dtype=np.intp), np.zeros(m), np.zeros(m)
-        var_k = np.zeros(self.coef.shape)
-        mean_k = np.zeros(self.coef.shape)
-        for k, choices in enumerate(self.dists):
-            kk = np.array([d.cumulants()[:2] for d in choices])[self.which[:, k]]
-            mean_k[:, k] = self.coef[:, k] * kk[:, 0]
-            var_k[:, k] = self.coef[:, k] ** 2 * kk[:, 1]
+        inputs = self.input_cumulants()
+        mean_k = self.coef * inputs[:, :, 0]
+        var_k = self.coef**2 * inputs[:, :, 1]
         dom = np.argmax(var_k, axis=1)
         rows = np.arange(m)
         rest_var = np.maximum(kap[:, 1] - var_k[rows, dom], 0.0)
@@ -430,14 +431,9 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
     reported as the error); a cf that decays slowly (one dominant uniform, say) needs the doubling.
     """
     M = lin3.weights.size
-    kap = np.zeros((M, 3, 2))
-    for k, choices in enumerate(lin3.dists):
-        km = np.array([d.cumulants()[:2] for d in choices])[lin3.which[:, k]]  # (M, 2)
-        c = lin3.coef[:, :, k]
-        kap[:, :, 0] += c * km[:, None, 0]
-        kap[:, :, 1] += c**2 * km[:, None, 1]
-    mu = kap[:, :, 0]
-    sd = np.sqrt(np.maximum(kap[:, :, 1], 0))
+    inputs = lin3.input_cumulants()  # (M, K, 4)
+    mu = np.einsum("mdk,mk->md", lin3.coef, inputs[:, :, 0])  # (M, 3)
+    sd = np.sqrt(np.maximum(np.einsum("mdk,mk->md", lin3.coef**2, inputs[:, :, 1]), 0))
     period = (
         np.maximum((mu + 9 * sd).max(axis=0), radius)
         - np.minimum((mu - 9 * sd).min(axis=0), -radius)
