@@ -103,7 +103,8 @@ def propagate(
         """One first-order answer for ``model`` on the configuration nodes and Jacobians above."""
         res: dict[str, ComponentResult] = {}
         env = None
-        info: dict[str, Any] = {"seconds": 0.0, "nodes": 0, "rule": []}
+        info: dict[str, Any] = {"seconds": 0.0, "nodes": 0}
+        rules = []
         for g in groups:
             r, e, i = propagate_exact(
                 g.jac, model, g.nodes, g.components, points=points,
@@ -114,8 +115,11 @@ def propagate(
             env = e if g.envelope else env
             info["seconds"] += i["seconds"]
             info["nodes"] = max(info["nodes"], i["nodes"])
-            info["rule"].append(("+".join(g.components) or "envelope") + ": " + i["rule"])
-        info["rule"] = info["rule"][0].split(": ", 1)[1] if len(groups) == 1 else "; ".join(info["rule"])
+            rules.append((g, i["rule"]))
+        if len(rules) == 1:
+            info["rule"] = rules[0][1]
+        else:
+            info["rule"] = "; ".join(f"{'+'.join(g.components) or 'envelope'}: {rule}" for g, rule in rules)
         res = {c: res[c] for c in comps}
         if ws.is_fixed:
             g = groups[0]
@@ -190,13 +194,15 @@ def _node_groups(
     if ws.is_fixed or order is not None or _free(ws) > 3:
         return [group(comps, envelope, order)]
     assert ws.ranges is not None
+    position = ("dX", "dY", "dZ")
+    needed = tuple(dict.fromkeys(comps + (position if envelope else ())))
+    sweeps = dict(zip(needed, feature_sweep(study, needed, points, np.random.default_rng(seed)), strict=True))
     by_orders: dict[tuple[int, ...], list[str]] = {}
     for c in comps:
-        sweep = feature_sweep(study, (c,), points, np.random.default_rng(seed))
-        by_orders.setdefault(tuple(sweep_orders(sweep, ws.ranges, _free(ws))), []).append(c)
+        by_orders.setdefault(tuple(sweep_orders(sweeps[c], ws.ranges, _free(ws))), []).append(c)
     groups = [group(tuple(members), False, list(o)) for o, members in by_orders.items()]
     if envelope:
-        sweep = feature_sweep(study, ("dX", "dY", "dZ"), points, np.random.default_rng(seed))
+        sweep = np.max([sweeps[c] for c in position], axis=0)
         groups.append(group((), True, sweep_orders(sweep, ws.ranges, _free(ws))))
     return groups
 
@@ -206,15 +212,15 @@ def _free(ws: Any) -> int:
 
 
 def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: np.random.Generator) -> Any:
-    """Per joint, how many grid cells the features of a conditional density (the edges and peaks of
-    the scaled inputs, at J_ck(q) times their value) cross per pi rad of that joint, the most over
-    the components and 64 sampled configurations; shape (n,). The configuration rule needs about a
-    node per cell crossed before the mixture of conditional densities stops rippling."""
+    """Per component and joint, how many grid cells the features of a conditional density (the edges
+    and peaks of the scaled inputs, at J_ck(q) times their value) cross per pi rad of that joint, the
+    most over 64 sampled configurations; shape (len(components), n). The configuration rule needs
+    about a node per cell crossed before the mixture of conditional densities stops rippling."""
     model, ws = study.errors, study.workspace
     active = model.active
     n = ws.n
     if not active:
-        return np.zeros(n)
+        return np.zeros((len(components), n))
     rows = [COMPONENTS.index(c) for c in components]
     q = ws.sample(rng, 64)
     reach = np.zeros(len(active))  # the furthest a feature of input k sits from 0
@@ -229,7 +235,7 @@ def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: n
     width = np.minimum(2 * (np.abs(jac) * reach).sum(axis=2).max(axis=0),
                        16 * np.sqrt((jac**2 * second).sum(axis=2).mean(axis=0)))  # fmt: skip
     dx = np.maximum(width / (points - 1), 1e-300)  # (C,)
-    sweep = np.zeros(n)
+    sweep = np.zeros((len(components), n))
     h = 1e-5
     for j in range(n):
         assert ws.ranges is not None
@@ -239,7 +245,7 @@ def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: n
         step[j] = h
         djac = (robot_rows(study, q + step, rows, active) - robot_rows(study, q - step, rows, active)) / (2 * h)
         rate = (np.abs(djac) * reach).sum(axis=2).max(axis=0)  # (C,)
-        sweep[j] = float(np.max(np.pi * rate / dx))
+        sweep[:, j] = np.pi * rate / dx
     return sweep
 
 
