@@ -44,8 +44,6 @@ class CFTables:
         self.mu = np.array([d.mean() for d in self.dists])
         self.cap = np.array([math.ceil(d.cf_cutoff() / h) + 4 if math.isfinite(d.cf_cutoff()) else -1
                              for d, h in zip(self.dists, self.h, strict=True)], dtype=np.int64)  # fmt: skip
-        self.length = np.array([_centred_table(d, h, 0).size for d, h in zip(self.dists, self.h, strict=True)],
-                               dtype=np.int64)  # fmt: skip
         self._pack()
 
     def index(self, dist: Distribution) -> int:
@@ -60,10 +58,11 @@ class CFTables:
             return
         for i in np.flatnonzero(short):
             grow = int(need[i]) if self.cap[i] >= 0 else max(int(need[i]), int(1.5 * self.length[i]))
-            self.length[i] = _centred_table(self.dists[i], float(self.h[i]), grow).size
+            _centred_table(self.dists[i], float(self.h[i]), grow)
         self._pack()
 
     def _pack(self) -> None:
+        """Lay the distributions' tables end to end: :attr:`values`, :attr:`offset`, :attr:`length`."""
         rows = [_centred_table(d, h, 0) for d, h in zip(self.dists, self.h, strict=True)]
         self.length = np.array([r.size for r in rows], dtype=np.int64)
         self.offset = np.concatenate([[0], np.cumsum(self.length)[:-1]]).astype(np.int64)
