@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
+from robacc.propagation.montecarlo import error_blocks
 from robacc.quadrature import Boundary, configuration_nodes
 from robacc.study import Study
 from robacc.units import Units
@@ -101,17 +102,15 @@ def compensate(
     shift = table[cell, :3]
     rms_after = math.sqrt(float(nodes.weights @ (var_q + (mean_q[:, :3] - shift) ** 2).sum(axis=1)))
     # the radius: sample the first-order model
-    rng = np.random.default_rng(seed)
-    before, after = np.empty(samples), np.empty(samples)
-    for s0 in range(0, samples, 100_000):  # bounded memory: the Jacobians of one chunk at a time
-        n = min(100_000, samples - s0)
-        q = ws.sample(rng, n) if ws.q is None else np.tile(ws.q, (n, 1))
-        dp = np.einsum("mij,mj->mi", robot.error_jacobian(q)[:, :3, :], model.sample(q, rng))
-        cq = _cell_index(q, by, edges) if by else np.zeros(n, dtype=np.intp)
-        before[s0 : s0 + n] = np.linalg.norm(dp, axis=1)
-        after[s0 : s0 + n] = np.linalg.norm(dp - np.nan_to_num(table[cq, :3]), axis=1)
-    r_b, r_a = float(np.quantile(before, level)), float(np.quantile(after, level))
-    se = _quantile_se(after, level)
+    before, after = [], []
+    for y, q in error_blocks(robot, ws, model, samples, seed, linear=True):  # bounded memory, by block
+        dp = y[:, :3]
+        cq = _cell_index(q, by, edges) if by else np.zeros(q.shape[0], dtype=np.intp)
+        before.append(np.linalg.norm(dp, axis=1))
+        after.append(np.linalg.norm(dp - np.nan_to_num(table[cq, :3]), axis=1))
+    dist_b, dist_a = np.concatenate(before), np.concatenate(after)
+    r_b, r_a = float(np.quantile(dist_b, level)), float(np.quantile(dist_a, level))
+    se = _quantile_se(dist_a, level)
     return Compensation(tuple(by), edges, table.reshape((*shape, 6)) if shape else table[0], rms_before,
                         rms_after, r_b, r_a, se, level)  # fmt: skip
 

@@ -27,7 +27,7 @@ from scipy import optimize
 
 from robacc.exceptions import InputError
 from robacc.kinematics import Robot
-from robacc.propagation.montecarlo import BLOCK, draw_block
+from robacc.propagation.montecarlo import error_blocks
 from robacc.study import Study
 from robacc.workspace import Workspace
 
@@ -97,15 +97,9 @@ def solve_ik(robot: Robot, target: FloatArray, q0: FloatArray, rotation: FloatAr
 
 
 def _position_errors(study: Study, q: FloatArray, samples: int, seed: int, linear: bool) -> FloatArray:
-    """``samples`` position errors (samples, 3) at configuration q: blocks seeded as Monte Carlo's."""
-    ws = Workspace.fixed(q)
-    out = []
-    children = np.random.SeedSequence(seed).spawn(math.ceil(samples / BLOCK))
-    for b, child in enumerate(children):
-        size = min(BLOCK, samples - b * BLOCK)
-        y, _ = draw_block(study.robot, ws, study.errors, np.random.default_rng(child), size, linear)
-        out.append(y[:, :3])
-    return np.concatenate(out)
+    """``samples`` position errors (samples, 3) at configuration q, drawn as Monte Carlo draws them."""
+    blocks = error_blocks(study.robot, Workspace.fixed(q), study.errors, samples, seed, linear)
+    return np.concatenate([y[:, :3] for y, _ in blocks])
 
 
 def iso9283(

@@ -73,14 +73,6 @@ def evaluate_block(robot: Robot, ws: Workspace, q: FloatArray, e: FloatArray, li
     return np.concatenate([dp, rotation_vectors(rel)], axis=1)
 
 
-def draw_block(
-    robot: Robot, ws: Workspace, model: ErrorModel, rng: np.random.Generator, size: int, linear: bool
-) -> tuple[FloatArray, FloatArray]:
-    """``size`` samples of the six errors, (size, 6), and their configurations (size, n)."""
-    q, e = sample_block(ws, model, rng, size)
-    return evaluate_block(robot, ws, q, e, linear), q
-
-
 @dataclass
 class Accumulator:
     """Running sums for one component: power sums about a pilot centre, and a fine histogram."""
@@ -163,6 +155,31 @@ def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 2) -> Ite
             yield result
 
 
+def error_blocks(
+    robot: Robot,
+    ws: Workspace,
+    model: ErrorModel,
+    samples: int,
+    seed: int,
+    linear: bool,
+    blocks: range | None = None,
+) -> Iterator[tuple[FloatArray, FloatArray]]:
+    """The six errors (size, 6) and configurations (size, n) of ``samples`` draws, block by block:
+    block b is BLOCK draws from the b-th child of ``SeedSequence(seed)``, cut to the sample count, so
+    the numbers depend on the seed and the count only (``blocks`` picks some of them). The next blocks'
+    errors are drawn in a thread while the kinematics evaluate the current one (see :func:`_in_order`)."""
+    nblocks = max(1, math.ceil(samples / BLOCK))
+    children = np.random.SeedSequence(seed).spawn(nblocks)
+    order = list(blocks if blocks is not None else range(nblocks))
+
+    def draw(b: int) -> tuple[FloatArray, FloatArray]:
+        return sample_block(ws, model, np.random.default_rng(children[b]), BLOCK)
+
+    for b, (q_b, e_b) in zip(order, _in_order(draw, order), strict=True):
+        size = min(BLOCK, samples - b * BLOCK)
+        yield evaluate_block(robot, ws, q_b, e_b, linear)[:size], q_b[:size]
+
+
 def propagate_montecarlo(
     robot: Robot,
     ws: Workspace,
@@ -179,20 +196,12 @@ def propagate_montecarlo(
 ) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
     """Monte Carlo estimates of every requested component (and the envelope probability)."""
     t0 = time.perf_counter()
-    nblocks = max(1, math.ceil(samples / BLOCK))
-    children = np.random.SeedSequence(seed).spawn(nblocks)
     rows = [COMPONENTS.index(c) for c in components]
     acc: list[Accumulator] = []
     inside = 0
     done = 0
-    order = list(blocks if blocks is not None else range(nblocks))
-
-    def draw(b: int) -> tuple[FloatArray, FloatArray]:
-        return sample_block(ws, model, np.random.default_rng(children[b]), BLOCK)
-
-    for b, (q_b, e_b) in zip(order, _in_order(draw, order), strict=True):
-        size = min(BLOCK, samples - b * BLOCK)
-        y = evaluate_block(robot, ws, q_b, e_b, linear)[:size]
+    for y, _ in error_blocks(robot, ws, model, samples, seed, linear, blocks):
+        size = y.shape[0]
         if not acc:
             for r in rows:
                 m, s = float(y[:, r].mean()), float(y[:, r].std())
