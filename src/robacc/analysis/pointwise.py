@@ -29,24 +29,33 @@ __all__ = ["PointwiseResult", "grid_configurations", "line_configurations", "poi
 class PointwiseResult:
     """Figures at configurations ``q`` (M, n), SI units.
 
-    ``mean``, ``std``, ``quantile``: dicts component -> (M,); ``position``: tool positions (M, 3);
-    ``envelope``: (M,) P(|dP| <= radius) or None."""
+    ``mean``, ``std``: dicts component -> (M,); ``quantiles``: level -> component -> (M,), one per
+    requested level (``level`` and ``quantile`` are the first's); ``position``: tool positions
+    (M, 3); ``envelope``: (M,) P(|dP| <= radius) or None."""
 
     q: FloatArray
     position: FloatArray
-    level: float
+    levels: tuple[float, ...]
     mean: dict[str, FloatArray]
     std: dict[str, FloatArray]
-    quantile: dict[str, FloatArray]
+    quantiles: dict[float, dict[str, FloatArray]]
     envelope: FloatArray | None
     radius: float | None
+
+    @property
+    def level(self) -> float:
+        return self.levels[0]
+
+    @property
+    def quantile(self) -> dict[str, FloatArray]:
+        return self.quantiles[self.levels[0]]
 
 
 def pointwise(
     study: Study,
     q: FloatArray,
     *,
-    level: float = 0.99865,
+    levels: tuple[float, ...] = (0.99865,),
     components: tuple[str, ...] | None = None,
     envelope: float | None = None,
     points: int = 201,
@@ -54,7 +63,8 @@ def pointwise(
     desc: str = "configurations",
     average: tuple[int, ...] = (),
 ) -> PointwiseResult:
-    """Exact first-order figures of ``study``'s error model at each configuration of ``q`` (M, n).
+    """Exact first-order figures of ``study``'s error model at each configuration of ``q`` (M, n):
+    mean, std and the quantile at each of ``levels``, from one propagation per configuration.
 
     With ``average`` (0-based joints), those joints are not held at q's values but random over the
     study's ranges (its restrictions kept): each point is then a random-configuration propagation, the
@@ -64,15 +74,16 @@ def pointwise(
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     if qa.shape[1] != study.robot.n:
         raise InputError(f"configurations need {study.robot.n} joint values", key="q", value=list(qa.shape))
-    if not 0 < level < 1:
-        raise InputError("must lie strictly between 0 and 1", key="level", value=level)
+    for level in levels:
+        if not 0 < level < 1:
+            raise InputError("must lie strictly between 0 and 1", key="level", value=level)
     comps = components or study.output.components
     m = qa.shape[0]
     mean = {c: np.zeros(m) for c in comps}
     std = {c: np.zeros(m) for c in comps}
-    quant = {c: np.zeros(m) for c in comps}
+    quant = {lvl: {c: np.zeros(m) for c in comps} for lvl in levels}
     env = np.zeros(m) if envelope is not None else None
-    out = Output(components=comps, quantiles=(level,), envelope=envelope)
+    out = Output(components=comps, quantiles=tuple(levels), envelope=envelope)
     if average and study.workspace.ranges is None:
         raise InputError("averaging over joints needs a study with configuration ranges", key="--average")
     for i in progress(range(m), total=m, desc=desc, quiet=quiet):
@@ -89,11 +100,12 @@ def pointwise(
         for c in comps:
             mean[c][i] = r[c].mean
             std[c][i] = r[c].std
-            quant[c][i] = float(r[c].ppf(level))
+            for lvl in levels:
+                quant[lvl][c][i] = float(r[c].ppf(lvl))
         if env is not None and r.envelope is not None:
             env[i] = r.envelope.probability
     pos = study.robot.fkine(qa)[:, :3, 3]
-    return PointwiseResult(qa, pos, level, mean, std, quant, env, envelope)
+    return PointwiseResult(qa, pos, tuple(levels), mean, std, quant, env, envelope)
 
 
 def grid_configurations(study: Study, over: list[int], steps: int) -> tuple[FloatArray, list[FloatArray]]:

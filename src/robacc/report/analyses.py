@@ -27,7 +27,7 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
     are random over the study's ranges at each grid point instead of held mid-range."""
     q, axes = pw.grid_configurations(study, over, steps)
     others = tuple(j for j in range(study.robot.n) if j not in over) if average else ()
-    res = pw.pointwise(study, q, level=level, envelope=envelope, quiet=quiet, desc="map", average=others)
+    res = pw.pointwise(study, q, levels=(level,), envelope=envelope, quiet=quiet, desc="map", average=others)
     u = study.units
     header, cols = pw.table_columns(res, u, joint_kinds(study))
     files = [write_atomic(out / "map.csv", csv_text(header, cols))]
@@ -93,19 +93,19 @@ def write_trajectory(study: Study, waypoints: np.ndarray, steps: int, out: Path,
     per component (the central ``level`` interval)."""
     q, s = densify(waypoints, steps)
     lo_level, hi_level = (1 - level) / 2, (1 + level) / 2
-    lo = pw.pointwise(study, q, level=lo_level, quiet=quiet, desc="path (low quantile)")
-    hi = pw.pointwise(study, q, level=hi_level, quiet=quiet, desc="path (high quantile)")
+    res = pw.pointwise(study, q, levels=(hi_level, lo_level), quiet=quiet, desc="path")
+    low, high = res.quantiles[lo_level], res.quantiles[hi_level]
     u = study.units
-    header, cols = pw.table_columns(hi, u, joint_kinds(study))
-    for c in lo.quantile:
+    header, cols = pw.table_columns(res, u, joint_kinds(study))  # with the high quantile
+    for c in low:
         kind = Units.kind_of_component(c)
         header.append(f"{c}_q{lo_level:g}")
-        cols.append(u.from_si(lo.quantile[c], kind))
+        cols.append(u.from_si(low[c], kind))
     files = [write_atomic(out / "trajectory.csv", csv_text(["s", *header], [s, *cols]))]
-    for c in lo.mean:
+    for c in res.mean:
         kind = Units.kind_of_component(c)
-        files.append(band_figure(out / f"trajectory_{c}.png", s, u.from_si(lo.mean[c], kind), u.from_si(lo.quantile[c], kind),
-                                 u.from_si(hi.quantile[c], kind), f"{c} [{u.of_component(c)}]",
+        files.append(band_figure(out / f"trajectory_{c}.png", s, u.from_si(res.mean[c], kind), u.from_si(low[c], kind),
+                                 u.from_si(high[c], kind), f"{c} [{u.of_component(c)}]",
                                  f"central {100 * level:g}% interval", f"{study.robot.name}: {c} along the path"))  # fmt: skip
     return files
 
