@@ -76,15 +76,13 @@ NODE_BUDGET = 16_000
 
 def sweep_orders(sweep: FloatArray, ranges: FloatArray, free: int, budget: int = NODE_BUDGET) -> list[int]:
     """Gauss points per pi rad for each joint from ``sweep[j]``, the grid cells a density's features
-    cross per pi rad of joint j: about one node per cell crossed, at least :func:`default_order`
-    (for 2-3 free joints; capped there for one), and scaled down together until the tensor rule
-    has at most ``budget`` nodes (ignoring breakpoints)."""
-    base = default_order(free)
+    cross per pi rad of joint j: about one node per cell crossed, at least :func:`default_order`,
+    and scaled down together until the tensor rule has at most ``budget`` nodes (ignoring
+    breakpoints)."""
     width = np.maximum(ranges[:, 1] - ranges[:, 0], 0.0) / math.pi
     moving = width > 0
-    want = np.where(moving, np.maximum(np.ceil(sweep), base if free > 1 else 3), 1.0)
-    if free == 1:
-        want = np.where(moving, np.maximum(want, base), 1.0)
+    want = np.where(moving, np.maximum(np.ceil(sweep), default_order(free)), 1.0)
+
     def total(o: FloatArray) -> float:
         return float(np.prod(np.where(moving, np.maximum(3.0, o * width), 1.0)))
     if total(want) > budget and moving.any():
