@@ -478,7 +478,7 @@ def allocate_cmd(study: str, parameters: str, envelope: float | None, probabilit
 
     s = load_study(study)
     names = [p.strip() for p in parameters.split(",") if p.strip()]
-    idx = list(ErrorModel.from_names(s.robot.n, dict.fromkeys(names, None)).entries)  # type: ignore[arg-type]
+    idx = list(ErrorModel.from_names(s.robot.n, dict.fromkeys(names, None), s.robot.parameters).entries)  # type: ignore[arg-type]
     limits = {}
     for item in limit_list:
         comp, _, value = item.partition("=")
@@ -574,7 +574,7 @@ def calibrate_cmd(robot: str, measurements: str, out_file: str, length_unit: str
     q, p = read_measurements(Path(measurements), arm.n, u, kinds)
     cal = calibrate(arm, q, p)
     info = calibration_summary(cal, u)
-    click.echo(f"{q.shape[0]} measured positions; {cal.rank} of {5 * arm.n} parameter combinations identifiable")
+    click.echo(f"{q.shape[0]} measured positions; {cal.rank} of {arm.n_parameters} parameter combinations identifiable")
     click.echo(f"RMS |dP|: before {info['rms_before']:.4g} {u.length}, after {info['rms_after']:.4g} {u.length} "
                f"(noise sigma {info['noise_sigma']:.3g} {u.length})")  # fmt: skip
     click.echo(f"position error left by the calibration (propagated covariance), RMS over the poses: "

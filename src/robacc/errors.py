@@ -28,14 +28,15 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 
-def parameter_index(link: int, name: str) -> int:
-    """Column of parameter ``name`` of ``link`` (1-based) in the error vector."""
-    return 5 * (link - 1) + PARAMETERS.index(name)
+def parameter_index(link: int, name: str, names: tuple[str, ...] = PARAMETERS) -> int:
+    """Column of parameter ``name`` of ``link`` (1-based) in the error vector; ``names`` are one
+    joint's parameters (the arm's ``parameters``)."""
+    return len(names) * (link - 1) + names.index(name)
 
 
-def parameter_label(k: int) -> str:
+def parameter_label(k: int, names: tuple[str, ...] = PARAMETERS) -> str:
     """``theta2`` for k = 5, and so on."""
-    return f"{PARAMETERS[k % 5]}{k // 5 + 1}"
+    return f"{names[k % len(names)]}{k // len(names) + 1}"
 
 
 @dataclass(frozen=True)
@@ -134,25 +135,42 @@ class ErrorModel:
         Number of links.
     entries : mapping of int to Distribution or Regions
         Parameter index k (see :func:`parameter_index`) to its error distribution.
+    names : tuple of str
+        One joint's parameter names (``arm.parameters``): the five link parameters by default, the six
+        placement parameters for a :class:`robacc.chain.Chain`.
     """
 
-    def __init__(self, n: int, entries: Mapping[int, Entry]) -> None:
+    def __init__(self, n: int, entries: Mapping[int, Entry], names: tuple[str, ...] = PARAMETERS) -> None:
         self.n = n
+        self.names = tuple(names)
+        self.size = len(self.names) * n
         for k in entries:
-            if not 0 <= k < 5 * n:
-                raise InputError(f"parameter index must be 0 to {5 * n - 1}", key="errors", value=k)
+            if not 0 <= k < self.size:
+                raise InputError(f"parameter index must be 0 to {self.size - 1}", key="errors", value=k)
         self.entries: dict[int, Entry] = dict(sorted(entries.items()))
 
     @classmethod
-    def from_names(cls, n: int, named: Mapping[str, Entry]) -> ErrorModel:
+    def from_names(
+        cls, n: int, named: Mapping[str, Entry], names: tuple[str, ...] = PARAMETERS
+    ) -> ErrorModel:
         """From labels like ``{"theta2": Beta(...), "d1": Normal(...)}``."""
         entries = {}
         for label, entry in named.items():
             name, link = label.rstrip("0123456789"), label[len(label.rstrip("0123456789")) :]
-            if name not in PARAMETERS or not link.isdigit() or not 1 <= int(link) <= n:
-                raise InputError(f"must be a parameter name and a link number 1 to {n}", key=label)
-            entries[parameter_index(int(link), name)] = entry
-        return cls(n, entries)
+            if name not in names or not link.isdigit() or not 1 <= int(link) <= n:
+                raise InputError(
+                    f"must be a parameter name ({', '.join(names)}) and a link number 1 to {n}", key=label
+                )
+            entries[parameter_index(int(link), name, names)] = entry
+        return cls(n, entries, names)
+
+    def with_entries(self, entries: Mapping[int, Entry]) -> ErrorModel:
+        """A model of the same arm with other entries."""
+        return ErrorModel(self.n, entries, self.names)
+
+    def label(self, k: int) -> str:
+        """The name of parameter k: ``theta2``, ``yaw3``, ..."""
+        return parameter_label(k, self.names)
 
     @property
     def active(self) -> list[int]:
@@ -177,24 +195,24 @@ class ErrorModel:
 
     def _per_configuration(self, q: ArrayLike, stat: str) -> FloatArray:
         qa = np.asarray(q, dtype=np.float64)
-        out = np.zeros((*qa.shape[:-1], 5 * self.n))
+        out = np.zeros((*qa.shape[:-1], self.size))
         for k in self.entries:
             values = np.array([getattr(d, stat)() for d in self.choices(k)])
             out[..., k] = values[self.assign(k, qa)]
         return out
 
     def means(self, q: ArrayLike) -> FloatArray:
-        """Mean of every parameter error at each configuration, shape (..., 5n)."""
+        """Mean of every parameter error at each configuration, shape (..., size)."""
         return self._per_configuration(q, "mean")
 
     def variances(self, q: ArrayLike) -> FloatArray:
-        """Variance of every parameter error at each configuration, shape (..., 5n)."""
+        """Variance of every parameter error at each configuration, shape (..., size)."""
         return self._per_configuration(q, "var")
 
     def sample(self, q: ArrayLike, rng: np.random.Generator) -> FloatArray:
-        """One draw of all 5n errors for each configuration q (M, n), shape (M, 5n)."""
+        """One draw of all errors for each configuration q (M, n), shape (M, size)."""
         qa = np.asarray(q, dtype=np.float64).reshape(-1, self.n)
-        out = np.zeros((qa.shape[0], 5 * self.n))
+        out = np.zeros((qa.shape[0], self.size))
         for k, entry in self.entries.items():
             if not isinstance(entry, Regions):  # one distribution everywhere: no selection needed
                 out[:, k] = entry.sample(rng, qa.shape[0])
@@ -221,7 +239,7 @@ class ErrorModel:
                 entries[k] = Regions(e.by, tuple(Region(r.lo, r.hi, twin(r.dist)) for r in e.regions))
             else:
                 entries[k] = twin(e)
-        return ErrorModel(self.n, entries)
+        return self.with_entries(entries)
 
     def boundaries(self) -> list[tuple[tuple[int, ...], tuple[float, ...]]]:
         """(joints, boundary values) of every configuration-dependent error, for quadrature."""
@@ -239,7 +257,7 @@ class ErrorModel:
                 parts = ", ".join(
                     f"[{math.degrees(r.lo):g}, {math.degrees(r.hi):g}) deg: {r.dist!r}" for r in e.regions
                 )
-                rows.append((parameter_label(k), f"by {e.label()}: {parts}"))
+                rows.append((self.label(k), f"by {e.label()}: {parts}"))
             else:
-                rows.append((parameter_label(k), repr(e)))
+                rows.append((self.label(k), repr(e)))
         return rows

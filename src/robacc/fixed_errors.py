@@ -20,20 +20,21 @@ from pathlib import Path
 import numpy as np
 
 from robacc._tables import Table, read_toml
-from robacc.kinematics import PARAMETERS, Robot
+from robacc.kinematics import SerialArm
 from robacc.robotfile import units_from
 from robacc.units import Units
 
 __all__ = ["load_fixed_errors"]
 
 
-def load_fixed_errors(path: str | Path, robot: Robot) -> tuple[np.ndarray, Units]:
+def load_fixed_errors(path: str | Path, robot: SerialArm) -> tuple[np.ndarray, Units]:
     """Read fixed parameter errors for ``robot``.
 
     Returns
     -------
-    errors : array, shape (n, 5)
-        [dtheta, dd, da, dalpha, dbeta] per link, SI units and radians.
+    errors : array, shape (n, len(robot.parameters))
+        [dtheta, dd, da, dalpha, dbeta] per link (for a chain, [dx, dy, dz, droll, dpitch, dyaw] per
+        joint), SI units and radians.
     units : Units
         The file's units (also the units its user expects results in).
     """
@@ -41,8 +42,8 @@ def load_fixed_errors(path: str | Path, robot: Robot) -> tuple[np.ndarray, Units
     units = units_from(top)
     tab = top.table("errors")
     top.done()
-    out = np.zeros((robot.n, 5))
-    for j, p in enumerate(PARAMETERS):
+    out = np.zeros((robot.n, len(robot.parameters)))
+    for j, p in enumerate(robot.parameters):
         if p in tab:
             out[:, j] = units.to_si(tab.number(p), Units.kind_of_parameter(p))
     if "link" in tab:
@@ -51,7 +52,7 @@ def load_fixed_errors(path: str | Path, robot: Robot) -> tuple[np.ndarray, Units
             if not key.isdigit() or not 1 <= int(key) <= robot.n:
                 raise links.error(key, f"link number must be 1 to {robot.n} for {robot.name}")
             sub = links.table(key)
-            for j, p in enumerate(PARAMETERS):
+            for j, p in enumerate(robot.parameters):
                 if p in sub:
                     out[int(key) - 1, j] = units.to_si(sub.number(p), Units.kind_of_parameter(p))
             sub.done()

@@ -22,7 +22,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,6 +36,7 @@ __all__ = [
     "Link",
     "PoseError",
     "Robot",
+    "SerialArm",
     "error_jacobian_numpy",
     "fkine_numpy",
     "links_from_mdh",
@@ -118,8 +119,79 @@ def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> FloatArray:
     return arr
 
 
+class SerialArm:
+    """What every serial arm model shares: joints base to tip, each with a type and a range, and a
+    table of error parameters, ``parameters`` per joint (link-major columns of the error Jacobian).
+
+    :class:`Robot` (five link parameters per joint) and :class:`robacc.chain.Chain` (a URDF joint's six
+    placement parameters) both are one.
+    """
+
+    links: tuple
+    base: FloatArray
+    tool: FloatArray
+    name: str
+    source: str
+    configurations: Mapping[str, FloatArray]
+    #: Names of the error parameters of one joint, in column order.
+    parameters: ClassVar[tuple[str, ...]] = PARAMETERS
+
+    @property
+    def n(self) -> int:
+        """Number of joints (= links)."""
+        return len(self.links)
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of error parameters, len(parameters) * n: the columns of the error Jacobian."""
+        return len(self.parameters) * self.n
+
+    @property
+    def revolute(self) -> NDArray[np.bool_]:
+        """shape (n,): True where the joint is revolute."""
+        return np.array([link.joint == "revolute" for link in self.links], dtype=np.bool_)
+
+    @property
+    def limits(self) -> FloatArray:
+        """Joint ranges, shape (n, 2); (-pi, pi) for a revolute joint without limits, and
+        (-inf, inf) for a prismatic one."""
+        out = np.empty((self.n, 2))
+        for i, link in enumerate(self.links):
+            if link.limits is not None:
+                out[i] = link.limits
+            else:
+                out[i] = (-np.pi, np.pi) if link.joint == "revolute" else (-np.inf, np.inf)
+        return out
+
+    def parameter_names(self) -> list[str]:
+        """Column names of the error Jacobian: ``theta1, d1, a1, alpha1, beta1, theta2, ...``."""
+        return [f"{p}{i + 1}" for i in range(self.n) for p in self.parameters]
+
+    # what each kind of arm implements
+    @property
+    def params(self) -> FloatArray:
+        """Nominal error-parameter table, shape (n, len(parameters))."""
+        raise NotImplementedError
+
+    def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Tool pose, shape (..., 4, 4), optionally with another parameter table (..., n, p)."""
+        raise NotImplementedError
+
+    def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Error Jacobian, shape (..., 6, n_parameters): rows [dP; delta] in the base frame."""
+        raise NotImplementedError
+
+    def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> SerialArm:
+        """The same arm with another nominal parameter table."""
+        raise NotImplementedError
+
+    def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
+        """The parameter table as text, in the given units."""
+        raise NotImplementedError
+
+
 @dataclass(frozen=True, eq=False)
-class Robot:
+class Robot(SerialArm):
     """An immutable serial arm: links base to tip, with base and tool transforms.
 
     Build one with :meth:`Robot.from_links`, :func:`robacc.load_robot` or :func:`robacc.models.get`.
@@ -183,37 +255,10 @@ class Robot:
             configurations=MappingProxyType(configs),
         )
 
-    # --- shape of the model -------------------------------------------------------------------
-    @property
-    def n(self) -> int:
-        """Number of joints (= links)."""
-        return len(self.links)
-
     @property
     def params(self) -> FloatArray:
         """Nominal link-parameter table, shape (n, 5): [theta, d, a, alpha, beta] per link."""
         return np.array([link.params for link in self.links], dtype=np.float64)
-
-    @property
-    def revolute(self) -> NDArray[np.bool_]:
-        """shape (n,): True where the joint is revolute."""
-        return np.array([link.joint == "revolute" for link in self.links], dtype=np.bool_)
-
-    @property
-    def limits(self) -> FloatArray:
-        """Joint ranges, shape (n, 2); (-pi, pi) for a revolute joint without limits, and
-        (-inf, inf) for a prismatic one."""
-        out = np.empty((self.n, 2))
-        for i, link in enumerate(self.links):
-            if link.limits is not None:
-                out[i] = link.limits
-            else:
-                out[i] = (-np.pi, np.pi) if link.joint == "revolute" else (-np.inf, np.inf)
-        return out
-
-    def parameter_names(self) -> list[str]:
-        """Column names of the error Jacobian: ``theta1, d1, a1, alpha1, beta1, theta2, ...``."""
-        return [f"{p}{i + 1}" for i in range(self.n) for p in PARAMETERS]
 
     # --- kinematics ---------------------------------------------------------------------------
     def _batch(
@@ -295,6 +340,18 @@ class Robot:
         out = np.empty((math.prod(batch), 6, 5 * self.n))
         _kernels.error_jacobian_kernel(qf, pf, self.revolute, self.base, self.tool, out)
         return out.reshape((*batch, 6, 5 * self.n))
+
+    def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> Robot:
+        """The same arm with another nominal link table (n, 5), e.g. a calibrated one."""
+        table = np.asarray(params, dtype=np.float64).reshape(self.n, 5)
+        links = [
+            Link(link.joint, float(row[0]), float(row[1]), float(row[2]), float(row[3]), float(row[4]), link.limits)
+            for row, link in zip(table, self.links, strict=True)
+        ]
+        return Robot.from_links(
+            links, self.base, self.tool, name=self.name if name is None else name,
+            source=self.source if source is None else source, configurations=dict(self.configurations),
+        )  # fmt: skip
 
     def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
         """The link table as text, in the given units."""
@@ -539,14 +596,15 @@ class PoseError:
     nonlinear: FloatArray
 
 
-def pose_error(robot: Robot, q: ArrayLike, errors: ArrayLike) -> PoseError:
+def pose_error(robot: SerialArm, q: ArrayLike, errors: ArrayLike) -> PoseError:
     """Pose error of ``robot`` at ``q`` for fixed link-parameter errors (thesis Appendix B.1).
 
     Parameters
     ----------
     q : array_like, shape (n,)
     errors : array_like, shape (n, 5) or (5n,)
-        Parameter errors [dtheta, dd, da, dalpha, dbeta] per link, m and rad.
+        Parameter errors [dtheta, dd, da, dalpha, dbeta] per link, m and rad (for a
+        :class:`robacc.chain.Chain`, (n, 6): [dx, dy, dz, droll, dpitch, dyaw] per joint).
 
     Examples
     --------
@@ -557,7 +615,7 @@ def pose_error(robot: Robot, q: ArrayLike, errors: ArrayLike) -> PoseError:
     """
     from scipy.spatial.transform import Rotation
 
-    e = np.asarray(errors, dtype=np.float64).reshape(robot.n, 5)
+    e = np.asarray(errors, dtype=np.float64).reshape(robot.params.shape)
     qa = np.asarray(q, dtype=np.float64)
     linear = robot.error_jacobian(qa) @ e.reshape(-1)
     t0 = robot.fkine(qa)

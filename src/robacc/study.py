@@ -22,7 +22,7 @@ from robacc import distributions as D
 from robacc._tables import Table, read_toml
 from robacc.errors import ErrorModel, Region, Regions, parameter_index
 from robacc.exceptions import InputError
-from robacc.kinematics import COMPONENTS, PARAMETERS, Robot
+from robacc.kinematics import COMPONENTS, SerialArm
 from robacc.robotfile import robot_from_table, units_from
 from robacc.units import Units
 from robacc.workspace import Restriction, Workspace
@@ -58,7 +58,7 @@ class Output:
 class Study:
     """One accuracy analysis: robot, workspace, error model and output, SI inside."""
 
-    robot: Robot
+    robot: SerialArm
     workspace: Workspace
     errors: ErrorModel
     output: Output = field(default_factory=Output)
@@ -87,7 +87,7 @@ class Study:
                     f"{u.from_si(r.hi, 'angle'):g} {u.angle}"
                 )
         lines.append(
-            f"errors ({len(self.errors.active)} of {5 * self.robot.n} parameters nonzero, SI units):"
+            f"errors ({len(self.errors.active)} of {self.robot.n_parameters} parameters nonzero, SI units):"
         )
         lines += [f"  {label}: {text}" for label, text in self.errors.describe()]
         return "\n".join(lines)
@@ -127,7 +127,7 @@ def study_from_dict(
     errors = (
         _errors(top.table("errors"), robot, workspace, units, base_dir)
         if "errors" in top
-        else ErrorModel(robot.n, {})
+        else ErrorModel(robot.n, {}, robot.parameters)
     )
     if "errors" not in top:
         top.raw("errors", None)
@@ -146,11 +146,11 @@ def study_from_dict(
 
 
 # --- configuration -------------------------------------------------------------------------------
-def _joint_kind(robot: Robot, j: int) -> str:
+def _joint_kind(robot: SerialArm, j: int) -> str:
     return "angle" if robot.links[j].joint == "revolute" else "length"
 
 
-def _check_limits(tab: Table, key: str, robot: Robot, j: int, value_si: float, raw: Any, u: Units) -> None:
+def _check_limits(tab: Table, key: str, robot: SerialArm, j: int, value_si: float, raw: Any, u: Units) -> None:
     lim = robot.links[j].limits
     if lim is not None and not (lim[0] - 1e-12 <= value_si <= lim[1] + 1e-12):
         kind = _joint_kind(robot, j)
@@ -162,7 +162,7 @@ def _check_limits(tab: Table, key: str, robot: Robot, j: int, value_si: float, r
         )
 
 
-def _workspace(tab: Table, robot: Robot, units: Units) -> Workspace:
+def _workspace(tab: Table, robot: SerialArm, units: Units) -> Workspace:
     has_q, has_ranges = "q" in tab, "ranges" in tab
     if has_q == has_ranges:
         raise InputError(
@@ -222,7 +222,7 @@ def _workspace(tab: Table, robot: Robot, units: Units) -> Workspace:
     return ws
 
 
-def _joint_list(tab: Table, key: str, robot: Robot) -> tuple[int, ...]:
+def _joint_list(tab: Table, key: str, robot: SerialArm) -> tuple[int, ...]:
     raw = tab.raw(key)
     if (
         not isinstance(raw, list)
@@ -252,18 +252,19 @@ def _check_angle_bounds(tab: Table, units: Units, lo: float, hi: float) -> None:
 
 
 # --- errors --------------------------------------------------------------------------------------
-def _errors(tab: Table, robot: Robot, ws: Workspace, units: Units, base_dir: Path | None) -> ErrorModel:
+def _errors(tab: Table, robot: SerialArm, ws: Workspace, units: Units, base_dir: Path | None) -> ErrorModel:
+    names = robot.parameters
     entries: dict[int, Any] = {}
     top_level: dict[str, Any] = {}
     for key in list(tab.keys()):
         if key == "link":
             continue
-        if key not in PARAMETERS:
-            raise tab.error(key, f"unknown key; parameter names are {', '.join(PARAMETERS)}, or link")
+        if key not in names:
+            raise tab.error(key, f"unknown key; parameter names are {', '.join(names)}, or link")
         top_level[key] = _entry(tab, key, robot, ws, units, base_dir)
     for name, entry in top_level.items():
         for link in range(1, robot.n + 1):
-            entries[parameter_index(link, name)] = entry
+            entries[parameter_index(link, name, names)] = entry
     if "link" in tab:
         links = tab.table("link")
         for key in list(links.keys()):
@@ -273,18 +274,18 @@ def _errors(tab: Table, robot: Robot, ws: Workspace, units: Units, base_dir: Pat
                 )
             sub = links.table(key)
             for name in list(sub.keys()):
-                if name not in PARAMETERS:
-                    raise sub.error(name, f"unknown key; parameter names are {', '.join(PARAMETERS)}")
-                entries[parameter_index(int(key), name)] = _entry(sub, name, robot, ws, units, base_dir)
+                if name not in names:
+                    raise sub.error(name, f"unknown key; parameter names are {', '.join(names)}")
+                entries[parameter_index(int(key), name, names)] = _entry(sub, name, robot, ws, units, base_dir)
             sub.done()
         links.done()
     tab.done()
     # a known, exactly-zero error is the same as none
     entries = {k: e for k, e in entries.items() if not (isinstance(e, D.Fixed) and e.value == 0.0)}
-    return ErrorModel(robot.n, entries)
+    return ErrorModel(robot.n, entries, names)
 
 
-def _entry(tab: Table, key: str, robot: Robot, ws: Workspace, units: Units, base_dir: Path | None) -> Any:
+def _entry(tab: Table, key: str, robot: SerialArm, ws: Workspace, units: Units, base_dir: Path | None) -> Any:
     if not isinstance(tab.data.get(key), dict):
         raise tab.error(key, 'must be a distribution table, e.g. { dist = "normal", sigma = 0.1 }')
     kind = Units.kind_of_parameter(key)
@@ -294,7 +295,7 @@ def _entry(tab: Table, key: str, robot: Robot, ws: Workspace, units: Units, base
 def _distribution(
     tab: Table,
     kind: str,
-    robot: Robot,
+    robot: SerialArm,
     ws: Workspace,
     units: Units,
     base_dir: Path | None,

@@ -54,8 +54,9 @@ class Units:
 
     @staticmethod
     def kind_of_parameter(name: str) -> str:
-        """ "length" for d and a, "angle" for theta, alpha and beta."""
-        return "length" if name in ("d", "a") else "angle"
+        """ "length" for d and a (and a placement's x, y, z), "angle" for theta, alpha and beta (and
+        roll, pitch, yaw)."""
+        return "length" if name in ("d", "a", "x", "y", "z") else "angle"
 
     @staticmethod
     def kind_of_component(name: str) -> str:

@@ -26,7 +26,7 @@ from scipy import optimize
 
 from robacc.errors import parameter_label
 from robacc.exceptions import InputError
-from robacc.kinematics import Link, Robot
+from robacc.kinematics import SerialArm
 
 FloatArray = NDArray[np.float64]
 
@@ -43,7 +43,7 @@ class Calibration:
     covariance: FloatArray
     rank: int
     unidentifiable: list[str]
-    robot: Robot
+    robot: SerialArm
     rms_before: float
     rms_after: float
     sigma: float
@@ -51,13 +51,13 @@ class Calibration:
     iterations: int
 
 
-def _positions(robot: Robot, q: FloatArray, errors: FloatArray) -> FloatArray:
-    params = robot.params + errors.reshape(robot.n, 5)
-    return robot.fkine(q, np.broadcast_to(params, (q.shape[0], robot.n, 5)))[:, :3, 3]
+def _positions(robot: SerialArm, q: FloatArray, errors: FloatArray) -> FloatArray:
+    params = robot.params + errors.reshape(robot.params.shape)
+    return robot.fkine(q, np.broadcast_to(params, (q.shape[0], *params.shape)))[:, :3, 3]
 
 
 def calibrate(
-    robot: Robot, q: FloatArray, measured: FloatArray, *, rcond: float = 1e-6, robust: bool = True
+    robot: SerialArm, q: FloatArray, measured: FloatArray, *, rcond: float = 1e-6, robust: bool = True
 ) -> Calibration:
     """Identify the link-parameter errors of ``robot`` from configurations q (M, n) and measured tool
     positions (M, 3), SI units."""
@@ -68,7 +68,7 @@ def calibrate(
         raise InputError("needs one measured position (x, y, z) per configuration", key="x,y,z", value=list(pm.shape))
     if not (np.all(np.isfinite(qa)) and np.all(np.isfinite(pm))):
         raise InputError("measurements must be finite numbers", key="measurements")
-    n5 = 5 * robot.n
+    n5 = robot.n_parameters
     a = robot.error_jacobian(qa)[:, :3, :].reshape(-1, n5)
     scale = np.linalg.norm(a, axis=0)
     seen = scale > 1e-12 * max(scale.max(), 1e-300)
@@ -77,7 +77,7 @@ def calibrate(
     rank = int(np.sum(s > rcond * s[0])) if s.size else 0
     basis = (vt[:rank].T / scale[:, None])  # e = basis @ z, (5n, r)
     hidden = vt[rank:] / scale[None, :]  # directions no position sees
-    names = [_combination(v) for v in hidden]
+    names = [_combination(v, robot.parameters) for v in hidden]
     if qa.shape[0] * 3 <= rank:
         raise InputError(f"{qa.shape[0]} measured positions cannot identify {rank} parameters; measure more poses",
                          key="measurements", value=qa.shape[0])  # fmt: skip
@@ -86,8 +86,8 @@ def calibrate(
         return (_positions(robot, qa, basis @ z) - pm).ravel()
 
     def jacobian(z: FloatArray) -> FloatArray:
-        params = robot.params + (basis @ z).reshape(robot.n, 5)
-        jz = robot.error_jacobian(qa, np.broadcast_to(params, (qa.shape[0], robot.n, 5)))[:, :3, :]
+        params = robot.params + (basis @ z).reshape(robot.params.shape)
+        jz = robot.error_jacobian(qa, np.broadcast_to(params, (qa.shape[0], *params.shape)))[:, :3, :]
         return jz.reshape(-1, n5) @ basis
 
     r0 = residual(np.zeros(rank))
@@ -110,22 +110,18 @@ def calibrate(
     cov_z = sigma**2 * np.linalg.pinv(jr.T @ jr)
     errors = basis @ z
     cov = basis @ cov_z @ basis.T
-    params = robot.params + errors.reshape(robot.n, 5)
-    links = [Link(theta=p[0], d=p[1], a=p[2], alpha=p[3], beta=p[4], joint=lk.joint, limits=lk.limits)
-             for p, lk in zip(params, robot.links, strict=True)]  # fmt: skip
-    corrected = Robot.from_links(links, base=robot.base, tool=robot.tool, name=f"{robot.name} (calibrated)",
-                                 source=f"{robot.name} calibrated from {qa.shape[0]} measured positions",
-                                 configurations=dict(robot.configurations))  # fmt: skip
+    corrected = robot.with_params(robot.params + errors.reshape(robot.params.shape), name=f"{robot.name} (calibrated)",
+                                  source=f"{robot.name} calibrated from {qa.shape[0]} measured positions")  # fmt: skip
     jn = robot.error_jacobian(qa)[:, :3, :]
     remaining = np.sqrt(np.einsum("mij,jk,mik->mi", jn, cov, jn).sum(axis=1))
     return Calibration(errors, cov, rank, names, corrected, float(np.sqrt(np.mean(r0**2)) * math.sqrt(3)),
                        float(np.sqrt(np.mean(res**2)) * math.sqrt(3)), sigma, remaining, int(sol.nfev))  # fmt: skip
 
 
-def _combination(v: FloatArray) -> str:
+def _combination(v: FloatArray, names: tuple[str, ...]) -> str:
     """An unidentifiable direction as text: its largest coefficients, normalized to the first."""
     order = np.argsort(-np.abs(v))
     top = [i for i in order[:4] if abs(v[i]) > 0.05 * abs(v[order[0]])]
     lead = v[top[0]]
-    terms = [f"{'+' if v[i] / lead >= 0 else '-'} {abs(v[i] / lead):.3g} {parameter_label(int(i))}" for i in top]
+    terms = [f"{'+' if v[i] / lead >= 0 else '-'} {abs(v[i] / lead):.3g} {parameter_label(int(i), names)}" for i in top]
     return " ".join(terms).removeprefix("+ ")

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from scipy import optimize
 
 from robacc.exceptions import InputError
-from robacc.kinematics import Robot
+from robacc.kinematics import SerialArm
 from robacc.propagation.montecarlo import error_blocks
 from robacc.study import Study
 from robacc.workspace import Workspace
@@ -69,7 +69,7 @@ def cube_poses(centre: FloatArray, edge: float) -> dict[str, FloatArray]:
     return out
 
 
-def solve_ik(robot: Robot, target: FloatArray, q0: FloatArray, rotation: FloatArray) -> FloatArray:
+def solve_ik(robot: SerialArm, target: FloatArray, q0: FloatArray, rotation: FloatArray) -> FloatArray:
     """Joint values that put the tool at ``target`` with orientation ``rotation``, from ``q0``
     (nonlinear least squares within the joint limits; InputError when the pose is out of reach)."""
 

@@ -22,7 +22,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robacc.errors import ErrorModel, parameter_label
 from robacc.kinematics import COMPONENTS
 from robacc.quadrature import Boundary, configuration_nodes
 from robacc.study import Output, Study
@@ -87,7 +86,7 @@ def sensitivity(
         share[c] = part / total if total > 0 else np.zeros(len(active))
         conf[c] = max(spread, 0.0) / total if total > 0 else 0.0
     tail = _tail_changes(study, comps, level) if tails and active else None
-    return Sensitivity([parameter_label(k) for k in active], variance, share, conf, level, tail)
+    return Sensitivity([model.label(k) for k in active], variance, share, conf, level, tail)
 
 
 def _tail_changes(study: Study, comps: tuple[str, ...], level: float) -> dict[str, FloatArray]:
@@ -98,7 +97,7 @@ def _tail_changes(study: Study, comps: tuple[str, ...], level: float) -> dict[st
     model = study.errors
     changes = {c: np.zeros(len(model.active)) for c in comps}
     for i, k in enumerate(model.active):
-        rest = ErrorModel(model.n, {kk: e for kk, e in model.entries.items() if kk != k})
+        rest = model.with_entries({kk: e for kk, e in model.entries.items() if kk != k})
         if not rest.active:
             for c in comps:
                 changes[c][i] = float(base[c].ppf(level))  # without it, nothing is left: the quantile is 0

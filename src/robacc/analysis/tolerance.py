@@ -25,7 +25,6 @@ from numpy.typing import NDArray
 from scipy import optimize, stats
 
 from robacc.distributions import Normal
-from robacc.errors import ErrorModel, parameter_label
 from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
 from robacc.study import Output, Study
@@ -73,14 +72,14 @@ def allocate(
         raise InputError("name at least one parameter to tolerance", key="--parameters")
     model, robot, ws = study.errors, study.robot, study.workspace
     for k in parameters:
-        if not 0 <= k < 5 * robot.n:
-            raise InputError(f"parameter index must be 0 to {5 * robot.n - 1}", key="--parameters", value=k)
+        if not 0 <= k < robot.n_parameters:
+            raise InputError(f"parameter index must be 0 to {robot.n_parameters - 1}", key="--parameters", value=k)
     if envelope is not None and not (envelope[0] > 0 and 0 < envelope[1] < 1):
         raise InputError("needs a radius > 0 and a probability in (0, 1)", key="envelope", value=list(envelope))
     q = (np.asarray(ws.q, dtype=float)[None, :] if ws.q is not None
          else ws.sample(np.random.default_rng(seed), poses))  # fmt: skip
     jac = robot.error_jacobian(q)  # (M, 6, 5n)
-    fixed = ErrorModel(model.n, {k: e for k, e in model.entries.items() if k not in parameters})
+    fixed = model.with_entries({k: e for k, e in model.entries.items() if k not in parameters})
     rest_mean = np.einsum("mij,mj->mi", jac, fixed.means(q))
     rest_var = fixed.variances(q)
     means = np.array([model.means(q)[0, k] if k in model.entries else 0.0 for k in parameters])
@@ -132,11 +131,11 @@ def allocate(
     entries = dict(fixed.entries)
     for k, s, m in zip(parameters, sig, means, strict=True):
         entries[k] = Normal(float(s), float(m))
-    new = replace(study, errors=ErrorModel(model.n, entries))
+    new = replace(study, errors=model.with_entries(entries))
     worst_p, worst3 = _verify(new, q, envelope, limits or {})
     ok = worst_p is None or worst_p >= envelope[1] - 1e-9  # type: ignore[index]
     ok = ok and all(worst3[cmp] <= lim * (1 + 1e-6) for cmp, lim in (limits or {}).items())
-    return Allocation({parameter_label(k): float(s) for k, s in zip(parameters, sig, strict=True)},
+    return Allocation({model.label(k): float(s) for k, s in zip(parameters, sig, strict=True)},
                       float(c @ (1 / sig)), q, worst_p, worst3, ok, bool(sol.success), str(sol.message))  # fmt: skip
 
 

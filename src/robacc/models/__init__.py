@@ -14,7 +14,7 @@ from __future__ import annotations
 from functools import cache
 from importlib.resources import files
 
-from robacc.kinematics import Robot
+from robacc.kinematics import SerialArm
 
 __all__ = ["get", "names"]
 
@@ -25,7 +25,7 @@ def names() -> list[str]:
 
 
 @cache
-def get(name: str) -> Robot:
+def get(name: str) -> SerialArm:
     """The built-in model ``name`` (see :func:`names`); raises KeyError for an unknown one."""
     from robacc.robotfile import load_robot
 

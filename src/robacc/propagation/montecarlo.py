@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from robacc import _kernels
 from robacc.errors import ErrorModel
-from robacc.kinematics import COMPONENTS, Robot
+from robacc.kinematics import COMPONENTS, SerialArm
 from robacc.propagation.result import ComponentResult, Envelope
 from robacc.workspace import Workspace
 
@@ -59,7 +59,7 @@ def sample_block(
     return q, model.sample(q, rng)
 
 
-def evaluate_block(robot: Robot, ws: Workspace, q: FloatArray, e: FloatArray, linear: bool) -> FloatArray:
+def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray, linear: bool) -> FloatArray:
     """The six errors (size, 6) of the sampled configurations and parameter errors: J e for the
     first-order model, else the nonlinear pose difference (position, rotation vector)."""
     size = q.shape[0]
@@ -67,7 +67,7 @@ def evaluate_block(robot: Robot, ws: Workspace, q: FloatArray, e: FloatArray, li
         return np.einsum("mij,mj->mi", robot.error_jacobian(q), e)
     # a fixed configuration has one nominal pose: computed once, not per sample
     nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
-    actual = robot.fkine(q, robot.params + e.reshape(size, robot.n, 5))
+    actual = robot.fkine(q, robot.params + e.reshape(size, *robot.params.shape))
     dp = actual[:, :3, 3] - nominal[:, :3, 3]
     rel = actual[:, :3, :3] @ np.swapaxes(nominal[:, :3, :3], -1, -2)
     return np.concatenate([dp, rotation_vectors(rel)], axis=1)
@@ -156,7 +156,7 @@ def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 2) -> Ite
 
 
 def error_blocks(
-    robot: Robot,
+    robot: SerialArm,
     ws: Workspace,
     model: ErrorModel,
     samples: int,
@@ -181,7 +181,7 @@ def error_blocks(
 
 
 def propagate_montecarlo(
-    robot: Robot,
+    robot: SerialArm,
     ws: Workspace,
     model: ErrorModel,
     components: tuple[str, ...],

@@ -170,8 +170,9 @@ def calibration_summary(cal: Any, units: Units) -> dict[str, Any]:
     sd = np.sqrt(np.maximum(np.diag(cal.covariance), 0.0))
     rows = []
     for k, (e, s) in enumerate(zip(cal.errors, sd, strict=True)):
-        kind = Units.kind_of_parameter(parameter_label(k).rstrip("0123456789"))
-        rows.append({"parameter": parameter_label(k), "error": units.from_si(float(e), kind),
+        label = parameter_label(k, cal.robot.parameters)
+        kind = Units.kind_of_parameter(label.rstrip("0123456789"))
+        rows.append({"parameter": label, "error": units.from_si(float(e), kind),
                      "std": units.from_si(float(s), kind)})  # fmt: skip
     return {
         "identifiable": cal.rank,
