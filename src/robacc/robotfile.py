@@ -19,7 +19,7 @@ import numpy as np
 
 from robacc._tables import Table, read_toml
 from robacc.exceptions import InputError
-from robacc.kinematics import PARAMETERS, Link, Robot, links_from_mdh, transform_from_xyz_rpy
+from robacc.kinematics import PARAMETERS, Link, Robot, SerialArm, links_from_mdh, transform_from_xyz_rpy
 from robacc.units import Units
 
 __all__ = ["load_robot", "robot_from_table"]
@@ -27,14 +27,27 @@ __all__ = ["load_robot", "robot_from_table"]
 _MAX_DEPTH = 8
 
 
-def load_robot(path: str | Path, *, units: Units | None = None) -> Robot:
-    """Read a robot file (TOML).
+def load_robot(
+    path: str | Path,
+    *,
+    units: Units | None = None,
+    base: str | None = None,
+    tip: str | None = None,
+    form: str = "links",
+) -> SerialArm:
+    """Read a robot file: TOML (this project's format), or URDF (``.urdf``, the ``urdf`` extra).
 
     Parameters
     ----------
     path : str or Path
     units : Units, optional
-        Units to assume when the file has no ``[units]`` table (default m, deg).
+        TOML: units to assume when the file has no ``[units]`` table (default m, deg).
+    base, tip : str, optional
+        URDF: the links the arm runs between (default the root link and the only leaf).
+    form : {"links", "placements"}
+        URDF: convert to the five-parameter link form (a :class:`Robot`), or keep the URDF's joint
+        placements, whose six parameters are then the errors (a :class:`robacc.chain.Chain`); see
+        :mod:`robacc.urdf`.
 
     Examples
     --------
@@ -42,10 +55,17 @@ def load_robot(path: str | Path, *, units: Units | None = None) -> Robot:
     >>> load_robot(files("robacc.models") / "puma560.toml").n
     6
     """
-    return _load(Path(path), units, depth=0)
+    p = Path(path)
+    if p.suffix.lower() == ".urdf":
+        from robacc.urdf import load_urdf
+
+        return load_urdf(p, base=base, tip=tip, form=form)
+    if base is not None or tip is not None or form != "links":
+        raise InputError("base, tip and form are for URDF files", file=p)
+    return _load(p, units, depth=0)
 
 
-def _load(path: Path, units: Units | None, depth: int) -> Robot:
+def _load(path: Path, units: Units | None, depth: int) -> SerialArm:
     if depth > _MAX_DEPTH:
         raise InputError("robot files refer to each other in a loop", file=path)
     top = Table(read_toml(path), path)
@@ -66,7 +86,9 @@ def units_from(top: Table) -> Units:
     return Units(length, angle)
 
 
-def robot_from_table(tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0) -> Robot:
+def robot_from_table(
+    tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0
+) -> SerialArm:
     """A robot from a ``[robot]`` table: ``model = NAME``, ``file = PATH``, or inline links."""
     given = [k for k in ("model", "file", "link") if k in tab]
     if len(given) != 1:
@@ -89,15 +111,35 @@ def robot_from_table(tab: Table, units: Units, *, base_dir: Path | None = None, 
             ) from None
     if "file" in tab:
         rel = tab.string("file")
+        path = Path(rel) if base_dir is None else base_dir / rel  # relative to the study's folder
+        if path.suffix.lower() == ".urdf":
+            return _urdf(tab, path)
         tab.done()
-        path = Path(rel) if base_dir is None else base_dir / rel
         if not path.is_file():
             raise tab.error("file", f"no robot file at {path}")
         return _load(path, units, depth + 1)
     return _inline(tab, units)
 
 
-def _inline(tab: Table, units: Units) -> Robot:
+def _urdf(tab: Table, path: Path) -> SerialArm:
+    """``file = "arm.urdf"`` with optional ``base``, ``tip`` (link names) and ``form``."""
+    from robacc.urdf import FORMS, load_urdf
+
+    base = tab.string("base") if "base" in tab else None
+    tip = tab.string("tip") if "tip" in tab else None
+    form = tab.string("form", "links", choices=FORMS)
+    tab.done()
+    if not path.is_file():
+        raise tab.error("file", f"no URDF file at {path}")
+    try:
+        return load_urdf(path, base=base, tip=tip, form=form)
+    except InputError as exc:
+        if exc.key in ("base", "tip", "form"):  # name the study's key, and the URDF in the message
+            raise tab.error(exc.key, f"{exc.message} (in {path})") from None
+        raise
+
+
+def _inline(tab: Table, units: Units) -> SerialArm:
     name = tab.string("name", "robot")
     source = tab.string("source", "")
     convention = tab.string("convention", "dh5", choices=("dh5", "mdh"))
@@ -161,11 +203,14 @@ def rpy_from_matrix(rot: np.ndarray) -> tuple[float, float, float]:
     """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), the inverse of
     :func:`~robacc.kinematics.transform_from_xyz_rpy` (pitch in [-pi/2, pi/2])."""
     r = np.asarray(rot, dtype=float)
-    pitch = -math.asin(max(-1.0, min(1.0, float(r[2, 0]))))
+    cos_pitch = math.hypot(float(r[0, 0]), float(r[1, 0]))
+    pitch = math.atan2(-float(r[2, 0]), cos_pitch)
+    if cos_pitch < 1e-12:  # gimbal lock: only roll - yaw (or roll + yaw) is defined; take yaw = 0
+        return math.atan2(-float(r[1, 2]), float(r[1, 1])), pitch, 0.0
     return math.atan2(float(r[2, 1]), float(r[2, 2])), pitch, math.atan2(float(r[1, 0]), float(r[0, 0]))
 
 
-def robot_to_toml(robot: Robot, units: Units | None = None, comment: str = "") -> str:
+def robot_to_toml(robot: SerialArm, units: Units | None = None, comment: str = "") -> str:
     """A robot file (docs/study-format.md) for ``robot``, in ``units`` (default m and deg), such that
     :func:`load_robot` gives back the same kinematics (12 significant digits)."""
     u = units or Units("m", "deg")
