@@ -7,6 +7,7 @@ with status 2, without a traceback.
 from __future__ import annotations
 
 import functools
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -20,16 +21,49 @@ from robacc.exceptions import InputError
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+class Interrupted(Exception):
+    """SIGTERM, raised where the program is, so that cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Interrupted(signum)
+
+
 def _user_errors(func: F) -> F:
+    """A user's mistake: one line on stderr, status 2. An interruption (Ctrl-C, SIGTERM): a line
+    saying what was kept, status 128 + the signal. Files are written atomically and the finished chunks
+    of a long job are kept, so nothing complete is lost and nothing incomplete looks complete."""
+
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        previous = signal.signal(signal.SIGTERM, _terminate)
         try:
             return func(*args, **kwargs)
         except InputError as exc:
             click.echo(f"robacc: error: {exc}", err=True)
             sys.exit(2)
+        except (KeyboardInterrupt, Interrupted) as exc:
+            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+            click.echo(f"\nrobacc: interrupted ({signal.Signals(signum).name}); finished chunks of a map or "
+                       "Monte Carlo run are kept: run the same command with --resume to continue", err=True)  # fmt: skip
+            sys.exit(128 + signum)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
 
     return wrapper  # type: ignore[return-value]
+
+
+SCHEDULER = click.option(
+    "--scheduler", default=None, metavar="ADDRESS",
+    help="run the chunks on Dask: 'local' (a LocalCluster on this machine) or a scheduler address "
+         "like tcp://host:8786 (needs robacc[dask]); default: this process",
+)  # fmt: skip
+RESUME = click.option("--resume", is_flag=True,
+                      help="continue an interrupted run with the same options from its finished chunks")
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -290,15 +324,21 @@ def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int)
 @click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
 @SEED
 @click.option("--quiet", is_flag=True, help="no progress bar")
+@SCHEDULER
+@RESUME
+@click.option("--chunk", type=click.IntRange(min=1), default=16, show_default=True,
+              help="Monte Carlo blocks of 65536 samples per chunk (does not change the numbers)")
 @_user_errors
-def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int, quiet: bool) -> None:
+def run_cmd(study: str, out_dir: str, check: int, points: int, seed: int, quiet: bool, scheduler: str | None,
+            resume: bool, chunk: int) -> None:  # fmt: skip
     """Everything for STUDY: report.html, summary.json, a CSV (x, exact, gaussian) and a figure per component."""
     from robacc.report.run import run_study
     from robacc.study import load_study
 
     files = run_study(
-        load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo, quiet=quiet
-    )
+        load_study(study), Path(out_dir), check=check, points=points, seed=seed, echo=click.echo, quiet=quiet,
+        scheduler=scheduler, resume=resume, chunk_blocks=chunk,
+    )  # fmt: skip
     click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
 
 
@@ -376,9 +416,13 @@ def parse_joints(text: str, key: str) -> list[int]:
 @click.option("--average", is_flag=True, help="the other joints random over the study's ranges, not mid-range")
 @click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
 @click.option("--quiet", is_flag=True)
+@SCHEDULER
+@RESUME
+@click.option("--chunk", type=click.IntRange(min=1), default=8, show_default=True,
+              help="configurations per chunk (does not change the numbers)")
 @_user_errors
 def map_cmd(study: str, over: str, steps: int, level: float, envelope: float | None, average: bool, out_dir: str,
-            quiet: bool) -> None:  # fmt: skip
+            quiet: bool, scheduler: str | None, resume: bool, chunk: int) -> None:  # fmt: skip
     """Mean, std and a quantile of each component (and the envelope probability) over a grid of one or
     two joints, the others at the study's configuration, mid-range, or (--average) averaged over their
     ranges: map.csv and heat maps."""
@@ -388,7 +432,7 @@ def map_cmd(study: str, over: str, steps: int, level: float, envelope: float | N
     s = load_study(study)
     r = None if envelope is None else s.units.to_si(envelope, "length")
     files = write_map(s, parse_joints(over, "--over"), steps, Path(out_dir), level=level, envelope=r, quiet=quiet,
-                      average=average)  # fmt: skip
+                      average=average, scheduler=scheduler, resume=resume, chunk=chunk)  # fmt: skip
     _wrote(files, out_dir)
 
 

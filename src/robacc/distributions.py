@@ -382,7 +382,7 @@ class Beta(_Scipy):
             idx = order[start:stop]
             u, wts = _jacobi_rule(n, self.r, self.s)
             wi = flat[idx, None]
-            out[idx] = np.exp(1j * wi[:, 0] * self.lo) * (np.exp(1j * wi * (width * u)) @ wts)
+            out[idx] = np.exp(1j * wi[:, 0] * self.lo) * np.einsum("fp,p->f", np.exp(1j * wi * (width * u)), wts)
             start = stop
         return out.reshape(w.shape)
 

@@ -20,9 +20,9 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from types import MappingProxyType
-from typing import ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -167,6 +167,12 @@ class SerialArm:
         """Column names of the error Jacobian: ``theta1, d1, a1, alpha1, beta1, theta2, ...``."""
         return [f"{p}{i + 1}" for i in range(self.n) for p in self.parameters]
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by fields, the read-only configurations as a plain dict (to Dask workers, say)."""
+        state = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+        state["configurations"] = dict(state["configurations"])
+        return (_rebuild, (type(self), state))
+
     # what each kind of arm implements
     @property
     def params(self) -> FloatArray:
@@ -188,6 +194,12 @@ class SerialArm:
     def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
         """The parameter table as text, in the given units."""
         raise NotImplementedError
+
+
+def _rebuild(cls: type, state: dict[str, Any]) -> Any:
+    obj = cls(**state)
+    object.__setattr__(obj, "configurations", MappingProxyType(state["configurations"]))
+    return obj
 
 
 @dataclass(frozen=True, eq=False)

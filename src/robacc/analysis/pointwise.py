@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
-from robacc.progress import progress
+from robacc.progress import Bar
 from robacc.study import Output, Study
 from robacc.units import Units
 from robacc.workspace import Workspace
@@ -51,6 +51,56 @@ class PointwiseResult:
         return self.quantiles[self.levels[0]]
 
 
+@dataclass(frozen=True)
+class RowsTask:
+    """Configurations ``q`` (M, n) of a pointwise job and what to compute at each (picklable, for a
+    Dask worker)."""
+
+    study: Study
+    q: FloatArray
+    levels: tuple[float, ...]
+    components: tuple[str, ...]
+    envelope: float | None
+    points: int
+    average: tuple[int, ...]
+
+
+def figures_at(task: RowsTask) -> dict[str, np.ndarray]:
+    """Mean, std and quantiles (arrays (M,) keyed ``mean/C``, ``std/C``, ``q<level>/C``) and the envelope
+    probability (``envelope``) at each configuration of ``task``, one propagation per configuration,
+    so a configuration's numbers do not depend on which others share its chunk."""
+    from robacc.propagation import propagate
+
+    study, qa = task.study, task.q
+    m = qa.shape[0]
+    out = {f"{stat}/{c}": np.zeros(m) for stat in ("mean", "std") for c in task.components}
+    out |= {f"q{lvl!r}/{c}": np.zeros(m) for lvl in task.levels for c in task.components}
+    out["envelope"] = np.full(m, np.nan)
+    output = Output(components=task.components, quantiles=task.levels, envelope=task.envelope)
+    for i in range(m):
+        if task.average:
+            assert study.workspace.ranges is not None
+            ranges = np.array(study.workspace.ranges, dtype=float)
+            pinned = [j for j in range(qa.shape[1]) if j not in task.average]
+            ranges[pinned] = qa[i, pinned][:, None]
+            ws = Workspace.box(ranges, study.workspace.restrictions)
+        else:
+            ws = Workspace.fixed(qa[i])
+        r = propagate(replace(study, workspace=ws, output=output), twin=False, points=task.points)
+        for c in task.components:
+            out[f"mean/{c}"][i] = r[c].mean
+            out[f"std/{c}"][i] = r[c].std
+            for lvl in task.levels:
+                out[f"q{lvl!r}/{c}"][i] = float(r[c].ppf(lvl))
+        if r.envelope is not None:
+            out["envelope"][i] = r.envelope.probability
+    return out
+
+
+#: Configurations per chunk of a pointwise job (the unit of work of a worker and of --resume).
+CHUNK_ROWS = 8
+
+
 def pointwise(
     study: Study,
     q: FloatArray,
@@ -62,14 +112,21 @@ def pointwise(
     quiet: bool = True,
     desc: str = "configurations",
     average: tuple[int, ...] = (),
+    chunk: int = CHUNK_ROWS,
+    scheduler: Any = None,
+    store: Any = None,
 ) -> PointwiseResult:
     """Exact first-order figures of ``study``'s error model at each configuration of ``q`` (M, n):
     mean, std and the quantile at each of ``levels``, from one propagation per configuration.
 
     With ``average`` (0-based joints), those joints are not held at q's values but random over the
     study's ranges (its restrictions kept): each point is then a random-configuration propagation, the
-    distribution averaged over them (thesis eq 3.34)."""
-    from robacc.propagation import propagate
+    distribution averaged over them (thesis eq 3.34).
+
+    The configurations go ``chunk`` at a time through :func:`robacc.jobs.run_chunks`: in this process,
+    or on Dask with ``scheduler``, each finished chunk kept in ``store`` (a
+    :class:`robacc.jobs.ChunkStore`) for a resumed run. The numbers do not depend on any of the three."""
+    from robacc.jobs import run_chunks
 
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     if qa.shape[1] != study.robot.n:
@@ -77,33 +134,26 @@ def pointwise(
     for level in levels:
         if not 0 < level < 1:
             raise InputError("must lie strictly between 0 and 1", key="level", value=level)
-    comps = components or study.output.components
-    m = qa.shape[0]
-    mean = {c: np.zeros(m) for c in comps}
-    std = {c: np.zeros(m) for c in comps}
-    quant = {lvl: {c: np.zeros(m) for c in comps} for lvl in levels}
-    env = np.zeros(m) if envelope is not None else None
-    out = Output(components=comps, quantiles=tuple(levels), envelope=envelope)
     if average and study.workspace.ranges is None:
         raise InputError("averaging over joints needs a study with configuration ranges", key="--average")
-    for i in progress(range(m), total=m, desc=desc, quiet=quiet):
-        if average:
-            assert study.workspace.ranges is not None
-            ranges = np.array(study.workspace.ranges, dtype=float)
-            pinned = [j for j in range(qa.shape[1]) if j not in average]
-            ranges[pinned] = qa[i, pinned][:, None]
-            ws = Workspace.box(ranges, study.workspace.restrictions)
-        else:
-            ws = Workspace.fixed(qa[i])
-        s = replace(study, workspace=ws, output=out)
-        r = propagate(s, twin=False, points=points)
-        for c in comps:
-            mean[c][i] = r[c].mean
-            std[c][i] = r[c].std
-            for lvl in levels:
-                quant[lvl][c][i] = float(r[c].ppf(lvl))
-        if env is not None and r.envelope is not None:
-            env[i] = r.envelope.probability
+    comps = tuple(components or study.output.components)
+    m = qa.shape[0]
+    step = max(1, int(chunk))
+    starts = list(range(0, m, step))
+    tasks = [RowsTask(study, qa[a : a + step], tuple(levels), comps, envelope, points, tuple(average)) for a in starts]
+    table: dict[str, FloatArray] = {}
+
+    def collect(i: int, arrays: dict[str, np.ndarray]) -> None:
+        for key, values in arrays.items():
+            table.setdefault(key, np.zeros(m))[starts[i] : starts[i] + values.shape[0]] = values
+
+    with Bar(m, desc, quiet=quiet, unit="config") as update:
+        run_chunks(figures_at, tasks, collect, store=store, scheduler=scheduler,
+                   progress=lambda i: update(tasks[i].q.shape[0]))  # fmt: skip
+    mean = {c: table[f"mean/{c}"] for c in comps}
+    std = {c: table[f"std/{c}"] for c in comps}
+    quant = {lvl: {c: table[f"q{lvl!r}/{c}"] for c in comps} for lvl in levels}
+    env = table["envelope"] if envelope is not None else None
     pos = study.robot.fkine(qa)[:, :3, 3]
     return PointwiseResult(qa, pos, tuple(levels), mean, std, quant, env, envelope)
 

@@ -19,7 +19,7 @@ from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
-from robacc.propagation.montecarlo import propagate_montecarlo
+from robacc.propagation.montecarlo import CHUNK_BLOCKS, propagate_montecarlo
 from robacc.propagation.result import ComponentResult, Envelope, Result
 from robacc.quadrature import NODE_BUDGET, Boundary, ConfigurationNodes, configuration_nodes, sweep_orders
 from robacc.study import Study
@@ -43,6 +43,9 @@ def propagate(
     components: tuple[str, ...] | None = None,
     spans: dict[str, tuple[float, float] | str] | None = None,
     progress: Callable[[int], None] | None = None,
+    scheduler: Any = None,
+    store: Any = None,
+    chunk_blocks: int | None = None,
 ) -> Result:
     """The distribution of each requested end-effector error component of ``study``.
 
@@ -53,7 +56,12 @@ def propagate(
         Grid points per density (default 401).
     samples, seed, linear
         Monte Carlo only: sample count, seed, and whether to sample the first-order model instead of
-        the nonlinear kinematics; ``progress(n)`` is called after every block of n samples.
+        the nonlinear kinematics; ``progress(n)`` is called after every chunk of n samples.
+    scheduler, store, chunk_blocks
+        Monte Carlo only: run the chunks (``chunk_blocks`` blocks of 65536 samples each, default 16) on
+        Dask (``"local"``, a scheduler address, or a ``distributed.Client``), and keep each finished
+        chunk in a :class:`robacc.jobs.ChunkStore` for ``--resume``; see :mod:`robacc.jobs`. The
+        numbers do not depend on any of the three.
     order, qmc_points
         Configuration quadrature for a random configuration: Gauss-Legendre points per smooth piece
         (up to three free joints), or scrambled Sobol points (more joints).
@@ -93,7 +101,8 @@ def propagate(
             raise InputError("needs at least 2 samples", key="samples", value=samples)
         res, env, info = propagate_montecarlo(
             robot, ws, study.errors, comps, samples=samples, seed=seed, linear=linear,
-            points=points, envelope=study.output.envelope, progress=progress,
+            points=points, envelope=study.output.envelope, progress=progress, scheduler=scheduler, store=store,
+            chunk_blocks=chunk_blocks or CHUNK_BLOCKS,
         )  # fmt: skip
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
 

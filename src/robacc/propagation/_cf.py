@@ -69,16 +69,24 @@ class CFTables:
         self.values = np.concatenate(rows) if rows else np.zeros(0, dtype=np.complex128)
 
 
+#: Tables grow by whole pieces of this many entries, each computed in one call on the same t values,
+#: so an entry's bits never depend on how the table grew (numpy's vector loops may round the tail of
+#: an array differently from its body): a result depends on its inputs only, not on what ran before.
+PIECE = 512
+
+
 def _centred_table(dist: Distribution, h: float, length: int) -> NDArray[np.complex128]:
     """psi(t) = exp(-i t mu) phi(t) at t = (j - 1) h, j = 0 .. at least ``length`` - 1, kept on ``dist``
-    and extended to ``length`` when it is too short (``length`` 0 only looks)."""
+    and extended (by whole :data:`PIECE` s) when it is too short (``length`` 0 only looks)."""
     table = dist.__dict__.get("_cf_table")
     if table is None or table.size == 0:
         table = np.zeros(0, dtype=np.complex128)
     if length > table.size:
-        start = table.size
-        t = (np.arange(start, length) - 1) * h
-        table = np.concatenate([table, np.exp(-1j * t * dist.mean()) * dist.cf(t)])
+        pieces = [table]
+        for start in range(table.size, length, PIECE):
+            t = (np.arange(start, start + PIECE) - 1) * h
+            pieces.append(np.exp(-1j * t * dist.mean()) * dist.cf(t))
+        table = np.concatenate(pieces)
         object.__setattr__(dist, "_cf_table", table)  # a cache; distributions are otherwise immutable
     return table
 

@@ -185,7 +185,7 @@ def _normal_cells(
                 * gamma[:, None]
                 / 6
             )
-        out += w @ np.diff(cdf, axis=1)
+        out += np.einsum("m,mj->j", w, np.diff(cdf, axis=1))  # numpy's loop, not BLAS (see envelope)
     return out
 
 
@@ -226,7 +226,7 @@ def _narrow_cells(
                 cdf = np.where(
                     zero, (edges[None, :] >= rest_mu[r, None]).astype(float), np.where(c > 0, u, 1.0 - u)
                 )
-                out += lin.weights[r] @ np.diff(cdf, axis=1)
+                out += np.einsum("m,mj->j", lin.weights[r], np.diff(cdf, axis=1))
     return out
 
 
@@ -454,7 +454,9 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
         mult = np.where(np.all(w3 == 0, axis=1), 1.0, 2.0)
         ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
         phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)  # type: ignore[arg-type]
-        return float(np.real(phi @ (mult * ball))) / float(np.prod(period))
+        # einsum, not phi @ ...: a BLAS dot splits the sum over its threads, and the bits would then
+        # depend on how many it has (a Dask worker has one); numpy's own loop gives the same everywhere
+        return float(np.einsum("f,f->", phi.real, mult * ball)) / float(np.prod(period))
 
     work = M * max(len(lin3.dists), 1) * np.prod(2 * kmax + 1) / 2
     if work > ENVELOPE_WORK:

@@ -8,9 +8,12 @@ first-order model y = J_e(q) e is sampled instead, which separates linearization
 error.
 
 Samples are drawn in fixed blocks of :data:`BLOCK`; block b uses the b-th child of
-``SeedSequence(seed)``, so the numbers depend on the seed and the sample count only, not on how the
-work is chunked or spread over workers. Memory stays bounded: each component keeps running moments and
-a fine histogram (:data:`BINS` bins over a range fixed by the first block, with under- and overflow).
+``SeedSequence(seed)``. Blocks are grouped into chunks (:data:`CHUNK_BLOCKS`), the unit of work for
+a Dask worker and of what ``--resume`` keeps (:mod:`robacc.jobs`). Each block's power sums are kept
+apart and added with :func:`math.fsum` at the end, and histogram counts are integers, so the numbers
+depend on the seed and the sample count only: not on the chunk size, the scheduler or the number of
+workers. Memory stays bounded: a few numbers per block, and per component a fine histogram
+(:data:`BINS` bins over a range fixed by the first block, with under- and overflow).
 """
 
 from __future__ import annotations
@@ -75,7 +78,8 @@ def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray
 
 @dataclass
 class Accumulator:
-    """Running sums for one component: power sums about a pilot centre, and a fine histogram."""
+    """What one component's samples add up to: power sums about a pilot centre, extremes and a fine
+    histogram of [lo, hi) (with under- and overflow cells)."""
 
     centre: float
     lo: float
@@ -85,14 +89,6 @@ class Accumulator:
     counts: NDArray[np.int64] = field(default_factory=lambda: np.zeros(BINS + 2, dtype=np.int64))
     vmin: float = math.inf
     vmax: float = -math.inf
-
-    def add(self, y: FloatArray) -> None:
-        """Power sums, extremes and histogram counts of y, in one compiled pass."""
-        lo, hi = _kernels.accumulate_kernel(
-            np.ascontiguousarray(y, dtype=np.float64), self.centre, self.lo, self.hi, BINS, self.sums, self.counts
-        )
-        self.n += y.size
-        self.vmin, self.vmax = min(self.vmin, lo), max(self.vmax, hi)
 
     def moments(self) -> tuple[float, float, float, float]:
         m1, m2, m3, m4 = self.sums / self.n
@@ -180,6 +176,102 @@ def error_blocks(
         yield evaluate_block(robot, ws, q_b, e_b, linear)[:size], q_b[:size]
 
 
+def pilot(
+    robot: SerialArm, ws: Workspace, model: ErrorModel, rows: list[int], samples: int, seed: int, linear: bool
+) -> FloatArray:
+    """Centre, lo and hi of each component's histogram (C, 3), from block 0: mean -+ 12 std."""
+    y, _ = next(error_blocks(robot, ws, model, samples, seed, linear, range(1)))
+    out = np.empty((len(rows), 3))
+    for i, r in enumerate(rows):
+        m, sd = float(y[:, r].mean()), float(y[:, r].std())
+        sd = sd if sd > 0 else max(abs(m) * 1e-9, 1e-15)
+        out[i] = (m, m - 12 * sd, m + 12 * sd)
+    return out
+
+
+@dataclass(frozen=True)
+class BlockTask:
+    """One chunk of a Monte Carlo run: blocks [start, stop), everything needed to draw and tally them
+    (picklable, so that a Dask worker can run it)."""
+
+    robot: SerialArm
+    ws: Workspace
+    model: ErrorModel
+    rows: tuple[int, ...]
+    samples: int
+    seed: int
+    linear: bool
+    envelope: float | None
+    pilot: FloatArray
+    start: int
+    stop: int
+
+
+def tally_blocks(task: BlockTask) -> dict[str, np.ndarray]:
+    """The chunk's per-block tallies: power sums ``sums`` (B, C, 4), ``vmin``/``vmax`` (B, C), samples
+    ``size`` (B,) and inside-envelope counts ``inside`` (B,), and its histogram ``counts`` (C, BINS + 2).
+    Everything a block adds is kept apart from the other blocks (or is an integer), so totals do not
+    depend on how blocks are grouped into chunks or which worker ran them."""
+    nb, nc = task.stop - task.start, len(task.rows)
+    sums = np.zeros((nb, nc, 4))
+    vmin, vmax = np.full((nb, nc), math.inf), np.full((nb, nc), -math.inf)
+    size, inside = np.zeros(nb, dtype=np.int64), np.zeros(nb, dtype=np.int64)
+    counts = np.zeros((nc, BINS + 2), dtype=np.int64)
+    blocks = range(task.start, task.stop)
+    for b, (y, _) in enumerate(error_blocks(task.robot, task.ws, task.model, task.samples, task.seed, task.linear, blocks)):
+        for c, r in enumerate(task.rows):
+            centre, lo, hi = task.pilot[c]
+            vmin[b, c], vmax[b, c] = _kernels.accumulate_kernel(
+                np.ascontiguousarray(y[:, r]), centre, lo, hi, BINS, sums[b, c], counts[c]
+            )
+        size[b] = y.shape[0]
+        if task.envelope is not None:
+            inside[b] = int(np.count_nonzero(np.einsum("ij,ij->i", y[:, :3], y[:, :3]) <= task.envelope**2))
+    return {"start": np.array(task.start), "sums": sums, "vmin": vmin, "vmax": vmax, "size": size,
+            "inside": inside, "counts": counts}  # fmt: skip
+
+
+class Tally:
+    """The chunks' tallies merged: integer counts added, each block's power sums kept and added at the
+    end with :func:`math.fsum` (correctly rounded, so the same in any order)."""
+
+    def __init__(self, pilot: FloatArray) -> None:
+        self.pilot = pilot
+        self.blocks: dict[int, tuple[FloatArray, FloatArray, FloatArray, int, int]] = {}
+        self.counts = np.zeros((pilot.shape[0], BINS + 2), dtype=np.int64)
+
+    def add(self, arrays: dict[str, np.ndarray]) -> None:
+        start = int(arrays["start"])
+        for b in range(arrays["size"].shape[0]):
+            self.blocks[start + b] = (arrays["sums"][b], arrays["vmin"][b], arrays["vmax"][b],
+                                      int(arrays["size"][b]), int(arrays["inside"][b]))  # fmt: skip
+        self.counts += arrays["counts"]
+
+    @property
+    def samples(self) -> int:
+        return sum(v[3] for v in self.blocks.values())
+
+    def accumulators(self) -> list[Accumulator]:
+        order = sorted(self.blocks)
+        sums = np.array([self.blocks[b][0] for b in order])  # (B, C, 4)
+        out = []
+        for c, (centre, lo, hi) in enumerate(self.pilot):
+            acc = Accumulator(float(centre), float(lo), float(hi), n=self.samples, counts=self.counts[c].copy())
+            acc.sums = np.array([math.fsum(sums[:, c, k]) for k in range(4)])
+            acc.vmin = float(min(self.blocks[b][1][c] for b in order))
+            acc.vmax = float(max(self.blocks[b][2][c] for b in order))
+            out.append(acc)
+        return out
+
+    @property
+    def inside(self) -> int:
+        return sum(v[4] for v in self.blocks.values())
+
+
+#: Blocks per chunk (a chunk is the unit of work handed to a worker and of what --resume keeps).
+CHUNK_BLOCKS = 16
+
+
 def propagate_montecarlo(
     robot: SerialArm,
     ws: Workspace,
@@ -192,32 +284,40 @@ def propagate_montecarlo(
     points: int = 401,
     envelope: float | None = None,
     progress: Callable[[int], None] | None = None,
-    blocks: range | None = None,
+    chunk_blocks: int = CHUNK_BLOCKS,
+    scheduler: Any = None,
+    store: Any = None,
 ) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
-    """Monte Carlo estimates of every requested component (and the envelope probability)."""
+    """Monte Carlo estimates of every requested component (and the envelope probability).
+
+    The blocks are grouped ``chunk_blocks`` to a chunk and the chunks run through
+    :func:`robacc.jobs.run_chunks`: in this process, or on Dask with ``scheduler``; with a
+    :class:`robacc.jobs.ChunkStore` every finished chunk is kept for a resumed run. The numbers depend
+    on ``seed`` and ``samples`` only: not on ``chunk_blocks``, the scheduler or the workers."""
+    from robacc.jobs import run_chunks
+
     t0 = time.perf_counter()
     rows = [COMPONENTS.index(c) for c in components]
-    acc: list[Accumulator] = []
-    inside = 0
-    done = 0
-    for y, _ in error_blocks(robot, ws, model, samples, seed, linear, blocks):
-        size = y.shape[0]
-        if not acc:
-            for r in rows:
-                m, s = float(y[:, r].mean()), float(y[:, r].std())
-                s = s if s > 0 else max(abs(m) * 1e-9, 1e-15)
-                acc.append(Accumulator(m, m - 12 * s, m + 12 * s))
-        for a, r in zip(acc, rows, strict=True):
-            a.add(y[:, r])
-        if envelope is not None:
-            inside += int(np.count_nonzero(np.einsum("ij,ij->i", y[:, :3], y[:, :3]) <= envelope**2))
-        done += size
+    nblocks = max(1, math.ceil(samples / BLOCK))
+    centre = pilot(robot, ws, model, rows, samples, seed, linear)
+    step = max(1, int(chunk_blocks))
+    tasks = [BlockTask(robot, ws, model, tuple(rows), samples, seed, linear, envelope, centre, b, min(b + step, nblocks))
+             for b in range(0, nblocks, step)]  # fmt: skip
+    tally = Tally(centre)
+
+    def report(i: int) -> None:
         if progress is not None:
-            progress(size)
+            t = tasks[i]
+            progress(min(t.stop * BLOCK, samples) - t.start * BLOCK)
+
+    run_chunks(tally_blocks, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
+               progress=report)  # fmt: skip
+    acc = tally.accumulators()
     results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
+    done = tally.samples
     env = None
     if envelope is not None:
-        p = inside / done
+        p = tally.inside / done
         env = Envelope(envelope, p, standard_error=math.sqrt(max(p * (1 - p), 1.0 / done) / done))
     info = {"seconds": time.perf_counter() - t0, "samples": done, "seed": seed, "linear": linear}
     return results, env, info

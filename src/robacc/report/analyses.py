@@ -21,16 +21,29 @@ def joint_kinds(study: Study) -> list[str]:
 
 
 def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: float, envelope: float | None,
-              quiet: bool, average: bool = False) -> list[Path]:  # fmt: skip
-    """map.csv and, per component, heat maps of mean, std and quantile over the joints and over the
-    reached Cartesian positions (and of the envelope probability). With ``average`` the other joints
-    are random over the study's ranges at each grid point instead of held mid-range."""
+              quiet: bool, average: bool = False, scheduler: Any = None, resume: bool = False,
+              chunk: int = pw.CHUNK_ROWS) -> list[Path]:  # fmt: skip
+    """Heat maps, per component, of mean, std and quantile over the joints and over the reached
+    Cartesian positions (and of the envelope probability), then map.csv. With ``average`` the other
+    joints are random over the study's ranges at each grid point instead of held mid-range.
+
+    The grid is computed ``chunk`` configurations at a time (on Dask with ``scheduler``), each finished
+    chunk kept in ``out/.robacc-partial/map`` until map.csv is written; ``resume`` continues an
+    interrupted run of the same map. map.csv is written last (and an old one removed first), so its
+    presence means the map is complete."""
+    from robacc.jobs import ChunkStore, fingerprint
+
     q, axes = pw.grid_configurations(study, over, steps)
     others = tuple(j for j in range(study.robot.n) if j not in over) if average else ()
-    res = pw.pointwise(study, q, levels=(level,), envelope=envelope, quiet=quiet, desc="map", average=others)
+    identity = {"job": "map", "study": fingerprint(study), "over": over, "steps": steps, "level": level,
+                "envelope": envelope, "average": average, "chunk": chunk}  # fmt: skip
+    (out / "map.csv").unlink(missing_ok=True)
+    store = ChunkStore(out, "map", identity, resume=resume)
+    res = pw.pointwise(study, q, levels=(level,), envelope=envelope, quiet=quiet, desc="map", average=others,
+                       chunk=chunk, scheduler=scheduler, store=store)  # fmt: skip
     u = study.units
     header, cols = pw.table_columns(res, u, joint_kinds(study))
-    files = [write_atomic(out / "map.csv", csv_text(header, cols))]
+    files: list[Path] = []
     kinds = joint_kinds(study)
     ax_si = [u.from_si(a, kinds[j]) for a, j in zip(axes, over, strict=True)]
     ax_labels = [f"q{j + 1} [{u.angle if kinds[j] == 'angle' else u.length}]" for j in over]
@@ -48,6 +61,8 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
         r = u.from_si(res.radius, "length")
         files.append(map_figure(out / "map_envelope.png", ax_si, ax_labels, res.envelope,
                                 f"P(|dP| <= {r:g} {u.length})", f"{study.robot.name}: envelope probability"))  # fmt: skip
+    files.insert(0, write_atomic(out / "map.csv", csv_text(header, cols)))
+    store.remove()
     return files
 
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from robacc.progress import Bar
 from robacc.propagation import Result, propagate
+from robacc.propagation.montecarlo import CHUNK_BLOCKS
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.html import report_html
 from robacc.report.plots import component_figure
@@ -46,15 +47,30 @@ def run_study(
     seed: int = 0,
     echo: Callable[[str], None] = print,
     quiet: bool = False,
+    scheduler: Any = None,
+    resume: bool = False,
+    chunk_blocks: int = CHUNK_BLOCKS,
 ) -> dict[str, Path]:
     """Propagate ``study`` exactly (with its Gaussian twin), optionally check by Monte Carlo of the
-    nonlinear kinematics, and write summary.json, COMPONENT.csv (x, exact, gaussian) and COMPONENT.png."""
+    nonlinear kinematics, and write COMPONENT.csv (x, exact, gaussian), COMPONENT.png, report.html and,
+    last, summary.json: an old summary.json is removed first, so its presence means the run is
+    complete. The Monte Carlo check runs in chunks of ``chunk_blocks`` blocks (on Dask with
+    ``scheduler``), each finished chunk kept in ``out/.robacc-partial/montecarlo`` until the end;
+    ``resume`` continues an interrupted run to the same numbers."""
+    from robacc.jobs import ChunkStore, fingerprint
+
     t0 = time.perf_counter()
+    (out / "summary.json").unlink(missing_ok=True)
     result = propagate(study, "exact", points=points, seed=seed)
     mc = None
+    store = None
     if check:
+        identity = {"job": "montecarlo", "study": fingerprint(study), "samples": check, "seed": seed,
+                    "points": points, "chunk": chunk_blocks}  # fmt: skip
+        store = ChunkStore(out, "montecarlo", identity, resume=resume)
         with Bar(check, "Monte Carlo check", quiet=quiet) as update:
-            mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points, progress=update)
+            mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points, progress=update,
+                           scheduler=scheduler, store=store, chunk_blocks=chunk_blocks)  # fmt: skip
     files: dict[str, Path] = {}
     u = study.units
     for name, comp in result.components.items():
@@ -81,11 +97,13 @@ def run_study(
         )  # fmt: skip
     summary = full_summary(result, mc)
     summary["seconds_total"] = time.perf_counter() - t0
-    files["summary.json"] = write_atomic(out / "summary.json", json_text(summary))
     pngs = [files[f"{name}.png"] for name in result.components]
     files["report.html"] = write_atomic(
         out / "report.html", report_html(study, json.loads(json_text(summary)), pngs, time.perf_counter() - t0)
     )
+    files["summary.json"] = write_atomic(out / "summary.json", json_text(summary))
+    if store is not None:
+        store.remove()
     echo(format_table(result, mc))
     return files
 

@@ -1,0 +1,221 @@
+"""Chunked work: run in-process or on a Dask cluster, keep every finished chunk, resume after a stop.
+
+A long workspace map or Monte Carlo run is a list of independent chunks, each computed by a pure
+function of the chunk (a chunk's numbers depend on its own inputs and seeds only, never on which
+worker ran it or what ran before). :func:`run_chunks` computes them
+
+- in this process, one after another (the default), or
+- on Dask (the ``dask`` extra): ``scheduler="local"`` starts a LocalCluster of worker processes on
+  this machine, any other string is the address of the user's scheduler (``tcp://host:8786``), and a
+  ``distributed.Client`` is used as it is;
+
+and hands each result to the caller as it arrives. With a :class:`ChunkStore`, each finished chunk is
+also written to ``OUT/.robacc-partial/<job>/chunk-NNNNNN.npz`` (atomically: a temporary name, then a
+rename), beside ``job.json`` saying what the job is. ``resume=True`` reads the finished chunks back
+instead of computing them again, so an interrupted run continues to exactly the numbers an
+uninterrupted one gives. A resumed job must be the same job: same study content, same options,
+same robacc version, or it is refused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robacc.exceptions import InputError
+
+__all__ = ["PARTIAL", "ChunkStore", "fingerprint", "run_chunks"]
+
+#: The folder (inside an output folder) that holds the finished chunks of unfinished jobs.
+PARTIAL = ".robacc-partial"
+Arrays = dict[str, np.ndarray]
+
+
+def fingerprint(study: Any) -> str:
+    """A hash of what a study computes: its file's bytes, its robot's tables and transforms, its
+    workspace and error model as described, and robacc's version."""
+    from robacc import __version__
+
+    h = hashlib.sha256(__version__.encode())
+    if study.path is not None and Path(study.path).is_file():
+        h.update(Path(study.path).read_bytes())
+    robot = study.robot
+    for arr in (robot.params, robot.base, robot.tool, robot.limits):
+        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+    h.update(study.describe().encode())
+    h.update(repr(study.output).encode())
+    return h.hexdigest()
+
+
+class ChunkStore:
+    """The finished chunks of one job in ``out/.robacc-partial/<name>/``.
+
+    Parameters
+    ----------
+    out : Path
+        The job's output folder.
+    name : str
+        The job's name there (``map``, ``montecarlo``).
+    identity : mapping
+        What the job is (JSON-able: study fingerprint and options); a resumed job must match it.
+    resume : bool
+        Keep and reuse the chunks of an earlier run of the same job; otherwise start afresh.
+    """
+
+    def __init__(self, out: Path, name: str, identity: Mapping[str, Any], *, resume: bool) -> None:
+        self.dir = Path(out) / PARTIAL / name
+        self.identity = json.loads(json.dumps(dict(identity), sort_keys=True))
+        manifest = self.dir / "job.json"
+        if resume and manifest.is_file():
+            try:
+                saved = json.loads(manifest.read_text())
+            except (OSError, ValueError):
+                saved = None
+            if saved != self.identity:
+                raise InputError(
+                    f"the partial results in {self.dir} belong to another run (the study or the options "
+                    "differ); run without --resume to start again",
+                    key="--resume",
+                )
+        elif self.dir.exists():
+            shutil.rmtree(self.dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        for stale in self.dir.glob(".*.part"):  # a chunk being written when the process was killed
+            stale.unlink(missing_ok=True)
+        if not manifest.is_file():
+            _atomic_bytes(manifest, json.dumps(self.identity, indent=2, sort_keys=True).encode())
+
+    def _path(self, i: int) -> Path:
+        return self.dir / f"chunk-{i:06d}.npz"
+
+    def finished(self) -> set[int]:
+        """Indices of the chunks already saved."""
+        return {int(p.stem.split("-")[1]) for p in self.dir.glob("chunk-*.npz")}
+
+    def save(self, i: int, arrays: Arrays) -> None:
+        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".chunk-{i:06d}.", suffix=".part")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self._path(i))
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    def load(self, i: int) -> Arrays:
+        with np.load(self._path(i), allow_pickle=False) as data:  # never unpickle what is on disk
+            return {k: data[k] for k in data.files}
+
+    def remove(self) -> None:
+        """Delete the job's chunks (after its results are written)."""
+        shutil.rmtree(self.dir, ignore_errors=True)
+        parent = self.dir.parent
+        if parent.is_dir() and not any(parent.iterdir()):
+            parent.rmdir()
+
+
+def _atomic_bytes(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
+    """A distributed Client for ``scheduler`` and a function that closes what was opened here."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise InputError("a Dask scheduler needs the 'dask' extra: pip install 'robacc[dask]'",
+                         key="--scheduler") from None  # fmt: skip
+    if not isinstance(scheduler, str):
+        return scheduler, lambda: None
+    if scheduler == "local":
+        cluster = LocalCluster(n_workers=os.cpu_count() or 2, threads_per_worker=1, processes=True,
+                               dashboard_address=None)  # fmt: skip
+        client = Client(cluster)
+
+        def close() -> None:
+            client.close()
+            cluster.close()
+
+        return client, close
+    _reachable(scheduler)
+    try:
+        client = Client(scheduler, timeout="20s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot reach the Dask scheduler: {exc}", key="--scheduler", value=scheduler) from None
+    return client, client.close
+
+
+def _reachable(address: str) -> None:
+    """Fail at once, not after the client's retries, when nothing listens at a tcp:// address."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"tcp://{address}")
+    if parts.scheme not in ("tcp", "tls") or not parts.hostname or parts.port is None:
+        raise InputError("must be 'local' or a scheduler address like tcp://host:8786", key="--scheduler",
+                         value=address)  # fmt: skip
+    try:
+        socket.create_connection((parts.hostname, parts.port), timeout=10).close()
+    except OSError as exc:
+        raise InputError(f"cannot reach the Dask scheduler: {exc.strerror or exc}", key="--scheduler",
+                         value=address) from None  # fmt: skip
+
+
+def run_chunks(
+    func: Callable[[Any], Arrays],
+    chunks: Sequence[Any],
+    on_result: Callable[[int, Arrays], None],
+    *,
+    store: ChunkStore | None = None,
+    scheduler: Any = None,
+    progress: Callable[[int], None] | None = None,
+) -> None:
+    """Compute ``func(chunks[i])`` for every i (or read it from ``store``) and pass it to
+    ``on_result(i, arrays)``, in any order; ``progress(i)`` after each chunk. ``func`` must be
+    picklable (a module-level function or a partial of one) to run on Dask."""
+    done = store.finished() if store is not None else set()
+    for i in sorted(done):
+        if i < len(chunks):
+            on_result(i, store.load(i))  # type: ignore[union-attr]
+            if progress is not None:
+                progress(i)
+    todo = [i for i in range(len(chunks)) if i not in done]
+
+    def finish(i: int, arrays: Arrays) -> None:
+        if store is not None:
+            store.save(i, arrays)
+        on_result(i, arrays)
+        if progress is not None:
+            progress(i)
+
+    if scheduler is None:
+        for i in todo:
+            finish(i, func(chunks[i]))
+        return
+    from distributed import as_completed
+
+    client, close = _client(scheduler)
+    try:
+        futures = client.map(func, [chunks[i] for i in todo], pure=False)
+        index = {f.key: i for f, i in zip(futures, todo, strict=True)}
+        for fut, arrays in as_completed(futures, with_results=True):
+            finish(index[fut.key], arrays)
+    finally:
+        close()

@@ -1,0 +1,205 @@
+"""Chunked work: the same numbers whatever the chunk size, the scheduler and the number of workers;
+finished chunks kept; --resume after SIGINT, SIGTERM or kill -9 of a real process gives the results of
+an uninterrupted run; nothing incomplete looks complete."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robacc.analysis.pointwise import grid_configurations, pointwise
+from robacc.exceptions import InputError
+from robacc.jobs import PARTIAL, ChunkStore
+from robacc.propagation import propagate
+from robacc.study import load_study
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+PUMA = EXAMPLES / "puma560_workspace.toml"
+GRAVITY = EXAMPLES / "thesis3dof_gravity.toml"
+DEMO = Path(__file__).resolve().parents[1] / "src" / "robacc" / "studies" / "puma560_mixed.toml"
+
+
+def _mc_numbers(result):
+    return {c: (r.mean, r.std, r.skewness, r.kurtosis, r.pdf.tobytes(), r.cdf_edges.tobytes())
+            for c, r in result.components.items()}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two worker processes, as a user would start one."""
+    import distributed
+
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as lc, distributed.Client(lc) as client:  # fmt: skip
+        yield client
+
+
+def test_monte_carlo_does_not_depend_on_the_chunk_size():
+    s = load_study(GRAVITY)
+    runs = [propagate(s, "montecarlo", samples=300_000, seed=11, chunk_blocks=k) for k in (1, 2, 16)]
+    assert runs[0].info["samples"] == 300_000
+    for r in runs[1:]:
+        assert _mc_numbers(r) == _mc_numbers(runs[0])
+        assert r.envelope == runs[0].envelope
+
+
+def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
+    s = load_study(GRAVITY)
+    local = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=2)
+    dask = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=1, scheduler=cluster)
+    assert _mc_numbers(dask) == _mc_numbers(local)
+    assert len(cluster.scheduler_info()["workers"]) == 2
+
+    p = load_study(PUMA)
+    q, _ = grid_configurations(p, [1], 3)
+    a = pointwise(p, q, envelope=1e-3, chunk=16)
+    b = pointwise(p, q, envelope=1e-3, chunk=1, scheduler=cluster)
+    for c in a.mean:
+        assert np.array_equal(a.mean[c], b.mean[c])
+        assert np.array_equal(a.std[c], b.std[c])
+        assert np.array_equal(a.quantile[c], b.quantile[c])
+    assert np.array_equal(a.envelope, b.envelope)
+
+
+def test_cli_scheduler_address(cluster, tmp_path):
+    address = cluster.scheduler.address
+    ref = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet")
+    run = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "b"), "--quiet",
+                  "--scheduler", address, "--chunk", "2")  # fmt: skip
+    assert ref.returncode == run.returncode == 0, run.stderr
+    assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
+    bad = _robacc("map", str(PUMA), "--over", "q2", "--steps", "3", "--out", str(tmp_path / "c"), "--quiet",
+                  "--scheduler", "tcp://127.0.0.1:9")  # fmt: skip
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
+
+
+def _robacc(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "robacc.cli", *args], capture_output=True, text=True,
+                          timeout=600, **kw)  # fmt: skip
+
+
+def _start(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "robacc.cli", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+
+
+def _wait_for_chunks(proc: subprocess.Popen, folder: Path, count: int, timeout: float = 300) -> int:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        found = len(list(folder.glob("chunk-*.npz"))) if folder.is_dir() else 0
+        if found >= count:
+            return found
+        if proc.poll() is not None:
+            raise AssertionError(f"finished before {count} chunks: {proc.stderr.read() if proc.stderr else ''}")
+        time.sleep(0.02)
+    proc.kill()
+    raise AssertionError("no chunks appeared")
+
+
+MAP_ARGS = ("--over", "q2,q3", "--steps", "6", "--chunk", "1", "--quiet")
+
+
+@pytest.fixture(scope="module")
+def map_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("map-reference")
+    run = _robacc("map", str(PUMA), *MAP_ARGS, "--out", str(out))
+    assert run.returncode == 0, run.stderr
+    assert not (out / PARTIAL).exists()  # the chunks go once the map is written
+    return (out / "map.csv").read_bytes()
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
+def test_an_interrupted_map_resumes_to_the_same_file(tmp_path, map_reference, how):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "map.csv").write_text("an old map that must not pass for this one\n")
+    proc = _start("map", str(PUMA), *MAP_ARGS, "--out", str(out))
+    chunks = out / PARTIAL / "map"
+    _wait_for_chunks(proc, chunks, 3)
+    proc.send_signal(how)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == (-signal.SIGKILL if how == signal.SIGKILL else 128 + how), err
+    if how != signal.SIGKILL:
+        assert "--resume" in err and "Traceback" not in err
+    assert not (out / "map.csv").exists()  # nothing looks complete
+    kept = {p.name: p.stat().st_mtime_ns for p in chunks.glob("chunk-*.npz")}
+    assert 3 <= len(kept) < 36
+    for p in chunks.glob("chunk-*.npz"):  # every kept chunk is whole
+        with np.load(p) as data:
+            assert "mean/dX" in data.files
+    (chunks / ".chunk-000999.abc.part").write_bytes(b"half a chunk")  # as kill -9 mid-write leaves
+    run = _robacc("map", str(PUMA), *MAP_ARGS, "--out", str(out), "--resume")
+    assert run.returncode == 0, run.stderr
+    assert (out / "map.csv").read_bytes() == map_reference
+    assert not (out / PARTIAL).exists()
+
+
+def test_resume_refuses_chunks_of_another_run(tmp_path):
+    identity = {"job": "map", "steps": 6}
+    store = ChunkStore(tmp_path, "map", identity, resume=False)
+    store.save(0, {"x": np.arange(3.0)})
+    assert ChunkStore(tmp_path, "map", identity, resume=True).finished() == {0}
+    with pytest.raises(InputError, match="belong to another run"):
+        ChunkStore(tmp_path, "map", {"job": "map", "steps": 7}, resume=True)
+    fresh = ChunkStore(tmp_path, "map", identity, resume=False)  # without --resume: start again
+    assert fresh.finished() == set()
+
+
+def test_resume_without_earlier_chunks_is_a_fresh_run(tmp_path, map_reference):
+    run = _robacc("map", str(PUMA), *MAP_ARGS, "--out", str(tmp_path), "--resume")
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "map.csv").read_bytes() == map_reference
+
+
+def _without_timings(obj):
+    if isinstance(obj, dict):
+        return {k: _without_timings(v) for k, v in obj.items() if "seconds" not in k}
+    if isinstance(obj, list):
+        return [_without_timings(v) for v in obj]
+    return obj
+
+
+def test_a_killed_monte_carlo_check_resumes_to_the_same_summary(tmp_path):
+    args = ("run", str(DEMO), "--check", "3000000", "--chunk", "1", "--quiet", "--seed", "4")
+    ref = _robacc(*args, "--out", str(tmp_path / "ref"))
+    assert ref.returncode == 0, ref.stderr
+    out = tmp_path / "out"
+    proc = _start(*args, "--out", str(out))
+    _wait_for_chunks(proc, out / PARTIAL / "montecarlo", 4)
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert not (out / "summary.json").exists()
+    run = _robacc(*args, "--out", str(out), "--resume")
+    assert run.returncode == 0, run.stderr
+    a = json.loads((tmp_path / "ref" / "summary.json").read_text())
+    b = json.loads((out / "summary.json").read_text())
+    assert _without_timings(a) == _without_timings(b)
+    assert a["montecarlo"]["samples"] == 3_000_000
+    for c in a["components"]:
+        assert (tmp_path / "ref" / f"{c}.csv").read_bytes() == (out / f"{c}.csv").read_bytes()
+    assert not (out / PARTIAL).exists()
+
+
+def test_sigterm_during_the_exact_part_leaves_no_summary(tmp_path):
+    """Interrupted before any chunk: no summary.json, a message, status 143."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "summary.json").write_text("{}")  # an old run's
+    proc = _start("run", str(EXAMPLES / "thesis3dof_all15.toml"), "--out", str(out), "--quiet")
+    end = time.monotonic() + 60
+    while (out / "summary.json").exists() and time.monotonic() < end:
+        time.sleep(0.01)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    assert "interrupted (SIGTERM)" in err and "Traceback" not in err
+    assert not (out / "summary.json").exists()
+    assert not list(out.glob(".*.part"))
