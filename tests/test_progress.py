@@ -16,8 +16,12 @@ PUMA = str(files("robacc") / "studies" / "puma560_mixed.toml")
 
 def test_monte_carlo_reports_every_sample() -> None:
     seen: list[int] = []
+    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append,
+              chunk_blocks=1)  # fmt: skip
+    assert seen == [65_536, 65_536, 150_000 - 2 * 65_536]  # one call per chunk, here one block of 65,536
+    seen.clear()
     propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append)
-    assert sum(seen) == 150_000 and len(seen) == 3  # blocks of 65,536
+    assert seen == [150_000]  # one chunk of 16 blocks
 
 
 def test_bars_are_silent_off_a_terminal(capsys) -> None:  # type: ignore[no-untyped-def]

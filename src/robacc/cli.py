@@ -104,10 +104,19 @@ def models_cmd() -> None:
 @click.argument("robot")
 @click.option("--length-unit", type=click.Choice(["m", "mm"]), default="m", show_default=True)
 @click.option("--angle-unit", type=click.Choice(["deg", "rad"]), default="deg", show_default=True)
+@click.option("--base", default=None, help="URDF: the base link (default the root)")
+@click.option("--tip", default=None, help="URDF: the tip link (default the only leaf)")
+@click.option("--form", type=click.Choice(["links", "placements"]), default="links", show_default=True,
+              help="URDF: as five-parameter links, or the URDF's joint placements")
 @_user_errors
-def show_cmd(robot: str, length_unit: str, angle_unit: str) -> None:
-    """Show ROBOT's link table (a built-in model or a robot file), its units and its source."""
-    r = resolve_robot(robot)
+def show_cmd(robot: str, length_unit: str, angle_unit: str, base: str | None, tip: str | None, form: str) -> None:
+    """Show ROBOT's link table (a built-in model, a robot file or a URDF), its units and its source."""
+    if Path(robot).suffix.lower() == ".urdf":
+        from robacc.robotfile import load_robot
+
+        r = load_robot(robot, base=base, tip=tip, form=form)
+    else:
+        r = resolve_robot(robot)
     click.echo(f"{r.name} ({r.n} joints)")
     click.echo(r.table(length_unit, angle_unit))
     for label, m in (("base", r.base), ("tool", r.tool)):

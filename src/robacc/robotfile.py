@@ -204,7 +204,7 @@ def rpy_from_matrix(rot: np.ndarray) -> tuple[float, float, float]:
     :func:`~robacc.kinematics.transform_from_xyz_rpy` (pitch in [-pi/2, pi/2])."""
     r = np.asarray(rot, dtype=float)
     cos_pitch = math.hypot(float(r[0, 0]), float(r[1, 0]))
-    pitch = math.atan2(-float(r[2, 0]), cos_pitch)
+    pitch = math.atan2(-float(r[2, 0]), cos_pitch) + 0.0  # no -0.0
     if cos_pitch < 1e-12:  # gimbal lock: only roll - yaw (or roll + yaw) is defined; take yaw = 0
         return math.atan2(-float(r[1, 2]), float(r[1, 1])), pitch, 0.0
     return math.atan2(float(r[2, 1]), float(r[2, 2])), pitch, math.atan2(float(r[1, 0]), float(r[0, 0]))

@@ -14,9 +14,11 @@ from __future__ import annotations
 from functools import cache
 from importlib.resources import files
 
-from robacc.kinematics import SerialArm
+import numpy as np
 
-__all__ = ["get", "names"]
+from robacc.kinematics import Link, Robot, SerialArm
+
+__all__ = ["get", "names", "synthetic"]
 
 
 def names() -> list[str]:
@@ -32,3 +34,22 @@ def get(name: str) -> SerialArm:
     if name not in names():
         raise KeyError(name)
     return load_robot(str(files(__name__) / f"{name}.toml"))
+
+
+def synthetic(n: int, seed: int = 0) -> Robot:
+    """A synthetic n-joint revolute arm for scale tests: alpha alternating +-90 deg with some skew,
+    a and d uniform in [0.02, 0.12] m, theta offsets uniform, so that no two consecutive axes are
+    parallel and the reach grows with n.
+
+    Examples
+    --------
+    >>> synthetic(50).n
+    50
+    """
+    rng = np.random.default_rng(seed)
+    links = [
+        Link(theta=float(rng.uniform(-np.pi, np.pi)), d=float(rng.uniform(0.02, 0.12)),
+             a=float(rng.uniform(0.02, 0.12)), alpha=float((-1) ** k * np.pi / 2 + rng.uniform(-0.2, 0.2)))
+        for k in range(n)
+    ]  # fmt: skip
+    return Robot.from_links(links, name=f"synthetic{n}", source=f"robacc.models.synthetic({n}, seed={seed})")

@@ -66,8 +66,10 @@ def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray
     """The six errors (size, 6) of the sampled configurations and parameter errors: J e for the
     first-order model, else the nonlinear pose difference (position, rotation vector)."""
     size = q.shape[0]
-    if linear:
-        return np.einsum("mij,mj->mi", robot.error_jacobian(q), e)
+    if linear:  # the Jacobians in slices of at most ~64 MB, whatever the number of links
+        step = max(1, (64 << 20) // (6 * 8 * robot.n_parameters))
+        return np.concatenate([np.einsum("mij,mj->mi", robot.error_jacobian(q[i : i + step]), e[i : i + step])
+                               for i in range(0, size, step)])  # fmt: skip
     # a fixed configuration has one nominal pose: computed once, not per sample
     nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
     actual = robot.fkine(q, robot.params + e.reshape(size, *robot.params.shape))
