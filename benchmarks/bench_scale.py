@@ -83,14 +83,16 @@ def seven_dof() -> float:
 
 
 CHILD = """
-import resource, sys, time
+import sys, time
 from importlib.resources import files
 from robacc.propagation import propagate
 from robacc.study import load_study
 s = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
 t0 = time.perf_counter()
 r = propagate(s, "montecarlo", samples=int(sys.argv[1]), seed=0)
-print(time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, r.info["samples"])
+# VmHWM: this process's own peak resident memory (ru_maxrss would include the parent's at fork)
+hwm = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")) / 1024
+print(time.perf_counter() - t0, hwm, r.info["samples"])
 """
 
 

@@ -60,21 +60,22 @@ def test_a_seven_joint_arm_over_its_workspace():
 
 
 CHILD = """
-import resource, sys
+import sys
 from importlib.resources import files
 from robacc.propagation import propagate
 from robacc.study import load_study
 s = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
-propagate(s, "montecarlo", samples=int(sys.argv[1]), seed=0, linear=sys.argv[2] == "1")
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)
+propagate(s, "montecarlo", samples=int(sys.argv[1]), seed=0, linear=sys.argv[2] == "1", chunk_blocks=1)
+# VmHWM: this process's own peak resident memory (ru_maxrss would include the parent's at fork)
+print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")) / 1024)
 """
 
 
 @pytest.mark.parametrize("linear", [False, True], ids=["nonlinear", "first-order"])
 def test_monte_carlo_memory_does_not_grow_with_the_samples(linear):
     peak = {}
-    for n in (100_000, 3_000_000):
+    for n in (1_000_000, 6_000_000):  # from 1e6 on, the blocks in flight are at their steady state
         out = subprocess.run([sys.executable, "-c", CHILD, str(n), "1" if linear else "0"], capture_output=True,
                              text=True, check=True)  # fmt: skip
         peak[n] = float(out.stdout.split()[-1])
-    assert peak[3_000_000] - peak[100_000] < 40, peak  # MB; 30x the samples, the same blocks in memory
+    assert peak[6_000_000] - peak[1_000_000] < 25, peak  # MB: 6x the samples, the same blocks in memory

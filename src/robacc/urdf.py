@@ -88,8 +88,9 @@ def _parse(path: Path) -> Any:
         raise InputError(f"cannot read: {exc.strerror}", file=path) from None
     _check_xml(data, path)
     try:
-        return yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
-                                  load_collision_meshes=False).robot  # fmt: skip
+        with np.errstate(all="ignore"):  # a nan in an origin is reported below, by joint, not as a warning
+            return yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False, load_meshes=False,
+                                      load_collision_meshes=False).robot  # fmt: skip
     except Exception as exc:  # yourdfpy raises many kinds on a malformed robot
         raise InputError(f"not a valid URDF robot: {type(exc).__name__}: {exc}", file=path) from None
 
@@ -128,6 +129,7 @@ def read_chain(path: str | Path, base: str | None = None, tip: str | None = None
     pending = np.eye(4)
     for j in chain:
         origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
+        _check_joint(j, origin, p)
         if j.type == "fixed":
             pending = pending @ origin
             continue
@@ -143,6 +145,26 @@ def read_chain(path: str | Path, base: str | None = None, tip: str | None = None
     if not moving:
         raise InputError(f"no moving joint between {base!r} and {tip!r}", file=p, key="tip", value=tip)
     return UrdfChain(tuple(moving), tuple(placements), pending, base, tip)
+
+
+def _check_joint(j: Any, origin: FloatArray, path: Path) -> None:
+    """Finite numbers in a joint's origin, axis and limits, named by joint."""
+    key = f"joint.{j.name}"
+    if origin.shape != (4, 4) or not np.all(np.isfinite(origin)):
+        raise InputError("the origin's xyz and rpy must be finite numbers", file=path, key=f"{key}.origin")
+    if j.type == "fixed":
+        return
+    if j.axis is not None:
+        axis = np.asarray(j.axis, dtype=float)
+        if axis.shape != (3,) or not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 1e-12:
+            raise InputError("the axis must be three finite numbers, not all zero", file=path, key=f"{key}.axis",
+                             value=" ".join(map(str, axis.ravel())))  # fmt: skip
+    lim = j.limit
+    if lim is not None and j.type != "continuous":
+        for name in ("lower", "upper"):
+            v = getattr(lim, name)
+            if v is not None and not math.isfinite(float(v)):
+                raise InputError("must be a finite number", file=path, key=f"{key}.limit.{name}", value=v)
 
 
 def _joints(chain: UrdfChain) -> list[Joint]:
