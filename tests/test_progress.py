@@ -24,6 +24,13 @@ def test_monte_carlo_reports_every_sample() -> None:
     assert seen == [150_000]  # one chunk of 16 blocks
 
 
+def test_exact_reports_every_component() -> None:
+    seen: list[int] = []
+    s = load_study(PUMA)
+    propagate(s, progress=seen.append)  # with its Gaussian twin
+    assert sum(seen) == 2 * len(s.output.components)
+
+
 def test_bars_are_silent_off_a_terminal(capsys) -> None:  # type: ignore[no-untyped-def]
     assert list(progress(range(3), total=3, desc="x")) == [0, 1, 2]
     with Bar(10, "y") as update:

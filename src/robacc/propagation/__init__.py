@@ -56,7 +56,8 @@ def propagate(
         Grid points per density (default 401).
     samples, seed, linear
         Monte Carlo only: sample count, seed, and whether to sample the first-order model instead of
-        the nonlinear kinematics; ``progress(n)`` is called after every chunk of n samples.
+        the nonlinear kinematics; ``progress(n)`` is called after every chunk of n samples (exact and
+        gaussian: after every n components, the twin's included).
     scheduler, store, chunk_blocks
         Monte Carlo only: run the chunks (``chunk_blocks`` blocks of 65536 samples each, default 16) on
         Dask (``"local"``, a scheduler address, or a ``distributed.Client``), and keep each finished
@@ -121,6 +122,8 @@ def propagate(
                 coarse_nodes=g.coarse, coarse_jac=g.coarse_jac, spans=spans,
             )  # fmt: skip
             res.update(r)
+            if progress is not None:
+                progress(len(g.components))
             env = e if g.envelope else env
             info["seconds"] += i["seconds"]
             info["nodes"] = max(info["nodes"], i["nodes"])

@@ -61,7 +61,8 @@ def run_study(
 
     t0 = time.perf_counter()
     (out / "summary.json").unlink(missing_ok=True)
-    result = propagate(study, "exact", points=points, seed=seed)
+    with Bar(2 * len(study.output.components), "exact and Gaussian", quiet=quiet, unit="component") as update:
+        result = propagate(study, "exact", points=points, seed=seed, progress=update)
     mc = None
     store = None
     if check:
