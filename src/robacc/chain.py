@@ -28,14 +28,13 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robacc.exceptions import InputError
-from robacc.kinematics import JointType, SerialArm, _frozen
+from robacc.kinematics import JointType, SerialArm, arm_fields
 
 __all__ = ["PLACEMENT", "Chain", "Joint"]
 
@@ -163,20 +162,7 @@ class Chain(SerialArm):
         joints = tuple(joints)
         if not joints:
             raise InputError("a chain needs at least one moving joint", key="joint")
-        configs = {}
-        for key, q in (configurations or {}).items():
-            arr = _frozen(q)
-            if arr.shape != (len(joints),):
-                raise InputError(f"configuration needs {len(joints)} joint values", key=key, value=arr.tolist())
-            configs[key] = arr
-        return cls(
-            links=joints,
-            base=_frozen(np.eye(4) if base is None else base, (4, 4)),
-            tool=_frozen(np.eye(4) if tool is None else tool, (4, 4)),
-            name=name,
-            source=source,
-            configurations=MappingProxyType(configs),
-        )
+        return cls(**arm_fields(joints, base, tool, name, source, configurations))
 
     @property
     def params(self) -> FloatArray:

@@ -196,6 +196,32 @@ class SerialArm:
         raise NotImplementedError
 
 
+def arm_fields(
+    links: tuple[Any, ...],
+    base: ArrayLike | None,
+    tool: ArrayLike | None,
+    name: str,
+    source: str,
+    configurations: Mapping[str, ArrayLike] | None,
+) -> dict[str, Any]:
+    """The checked, read-only fields of a serial arm (any :class:`SerialArm`): 4x4 base and tool
+    (identity by default) and named configurations of one value per joint."""
+    configs = {}
+    for key, q in (configurations or {}).items():
+        arr = _frozen(q)
+        if arr.shape != (len(links),):
+            raise InputError(f"configuration needs {len(links)} joint values", key=key, value=arr.tolist())
+        configs[key] = arr
+    return {
+        "links": links,
+        "base": _frozen(np.eye(4) if base is None else base, (4, 4)),
+        "tool": _frozen(np.eye(4) if tool is None else tool, (4, 4)),
+        "name": name,
+        "source": source,
+        "configurations": MappingProxyType(configs),
+    }
+
+
 def _rebuild(cls: type, state: dict[str, Any]) -> Any:
     obj = cls(**state)
     object.__setattr__(obj, "configurations", MappingProxyType(state["configurations"]))
@@ -250,22 +276,7 @@ class Robot(SerialArm):
         for link in links:
             if not isinstance(link, Link):
                 raise InputError("links must be robacc.Link objects", value=link)
-        configs = {}
-        for key, q in (configurations or {}).items():
-            arr = _frozen(q)
-            if arr.shape != (len(links),):
-                raise InputError(
-                    f"configuration needs {len(links)} joint values", key=key, value=arr.tolist()
-                )
-            configs[key] = arr
-        return cls(
-            links=links,
-            base=_frozen(np.eye(4) if base is None else base, (4, 4)),
-            tool=_frozen(np.eye(4) if tool is None else tool, (4, 4)),
-            name=name,
-            source=source,
-            configurations=MappingProxyType(configs),
-        )
+        return cls(**arm_fields(links, base, tool, name, source, configurations))
 
     @property
     def params(self) -> FloatArray:
