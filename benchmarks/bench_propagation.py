@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import time
 import warnings
+from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
 
@@ -106,12 +107,22 @@ def main() -> None:
     )
 
     # 4. PUMA, random configuration over the joint limits, all 30 parameters
+    # (the six components, as the target asks; the envelope over the workspace separately)
     lim = puma.robot.limits
-    whole = Study(puma.robot, Workspace.box(lim), puma.errors, puma.output, puma.units)
+    whole = Study(puma.robot, Workspace.box(lim), puma.errors, replace(puma.output, envelope=None), puma.units)
     t0 = time.perf_counter()
     r = propagate(whole, twin=False)
     t = time.perf_counter() - t0
     print(f"\n4. PUMA 560, whole workspace, 30 parameters, six components: {t:.2f} s ({r.info['nodes']} QMC nodes)")
+    with_env = replace(whole, output=puma.output)
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)  # it says that it sampled; the SE is printed
+        r = propagate(with_env, twin=False, components=("dX",))
+    t = time.perf_counter() - t0
+    assert r.envelope is not None
+    print(f"   with the envelope P(|dP| <= 0.5 mm) too (dX only beside it): {t:.2f} s, "
+          f"{r.envelope.probability:.5f} +- {r.envelope.standard_error:.1g}")
 
     # 5. nonlinear Monte Carlo throughput
     n_non = 10**6 if args.quick else 4 * 10**6

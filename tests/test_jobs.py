@@ -5,6 +5,7 @@ an uninterrupted run; nothing incomplete looks complete."""
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -203,3 +204,30 @@ def test_sigterm_during_the_exact_part_leaves_no_summary(tmp_path):
     assert "interrupted (SIGTERM)" in err and "Traceback" not in err
     assert not (out / "summary.json").exists()
     assert not list(out.glob(".*.part"))
+
+
+def test_a_signal_during_a_write_waits_for_the_write(tmp_path):
+    """Ctrl-C or SIGTERM in the middle of saving a chunk is held until the chunk is whole (a signal
+    inside zipfile could otherwise surface as another error and hide the interruption)."""
+    from robacc.report.files import interrupts_deferred
+
+    store = ChunkStore(tmp_path, "x", {"job": "x"}, resume=False)
+    with pytest.raises(KeyboardInterrupt), interrupts_deferred():
+        os.kill(os.getpid(), signal.SIGINT)
+        store.save(0, {"a": np.arange(1000.0)})
+    assert store.load(0)["a"].sum() == 499500.0
+
+    class Stop(Exception):
+        pass
+
+    def stop(signum, frame):
+        raise Stop
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        with pytest.raises(Stop), interrupts_deferred():
+            os.kill(os.getpid(), signal.SIGTERM)
+            store.save(1, {"a": np.ones(3)})
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert store.finished() == {0, 1}

@@ -101,16 +101,20 @@ class ChunkStore:
         return {int(p.stem.split("-")[1]) for p in self.dir.glob("chunk-*.npz")}
 
     def save(self, i: int, arrays: Arrays) -> None:
-        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".chunk-{i:06d}.", suffix=".part")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, self._path(i))
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        """Write chunk i atomically, holding Ctrl-C and SIGTERM until it is written."""
+        from robacc.report.files import interrupts_deferred
+
+        with interrupts_deferred():
+            fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".chunk-{i:06d}.", suffix=".part")
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+                    fh.flush()
+                    os.fsync(fh.fileno())
+                os.replace(tmp, self._path(i))
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
 
     def load(self, i: int) -> Arrays:
         with np.load(self._path(i), allow_pickle=False) as data:  # never unpickle what is on disk
