@@ -98,6 +98,18 @@ def test_placement_jacobian_against_finite_differences_of_the_exact_kinematics()
         np.testing.assert_allclose(jac, num, atol=1e-8)
 
 
+def test_compiled_chain_kinematics_equal_the_numpy_reference():
+    rng = np.random.default_rng(6)
+    chain = _random_chain(rng)
+    q = rng.normal(size=(7, chain.n))
+    tables = chain.params + rng.normal(size=(7, chain.n, 6)) * 0.01
+    np.testing.assert_allclose(chain.fkine(q, tables), chain.fkine_numpy(q, tables), atol=1e-14)
+    np.testing.assert_allclose(chain.fkine(q[:3, None, :]), chain.fkine_numpy(q[:3, None, :]), atol=1e-14)
+    assert chain.fkine(q[0]).shape == (4, 4)
+    with pytest.raises(InputError, match="q needs shape"):
+        chain.fkine(q[:, :2])
+
+
 def test_placement_jacobian_at_gimbal_lock_and_batches():
     rng = np.random.default_rng(4)
     chain = Chain.from_joints([Joint(rpy=(0.3, np.pi / 2, -0.2), xyz=(0.1, 0, 0.2)), Joint(xyz=(0.4, 0, 0))],

@@ -182,6 +182,70 @@ def error_jacobian_kernel(q, params, revolute, base, tool, out):  # pragma: no c
                 out[b, 2, c] = ux * ry - uy * rx
 
 
+@njit(inline="always", cache=True)
+def _placement(x, y, z, roll, pitch, yaw):  # pragma: no cover - compiled
+    """Trans(x, y, z) Rot(z, yaw) Rot(y, pitch) Rot(x, roll), as URDF places a joint, 3x4."""
+    cr = math.cos(roll)
+    sr = math.sin(roll)
+    cp = math.cos(pitch)
+    sp = math.sin(pitch)
+    cw = math.cos(yaw)
+    sw = math.sin(yaw)
+    # fmt: off
+    return (
+        cw * cp, cw * sp * sr - sw * cr, cw * sp * cr + sw * sr, x,
+        sw * cp, sw * sp * sr + cw * cr, sw * sp * cr - cw * sr, y,
+        -sp, cp * sr, cp * cr, z,
+    )
+    # fmt: on
+
+
+@njit(inline="always", cache=True)
+def _motion(ux, uy, uz, q, revolute):  # pragma: no cover - compiled
+    """Rot(u, q) by Rodrigues' formula, or Trans(u q), 3x4."""
+    if not revolute:
+        return (1.0, 0.0, 0.0, ux * q, 0.0, 1.0, 0.0, uy * q, 0.0, 0.0, 1.0, uz * q)
+    c = math.cos(q)
+    s = math.sin(q)
+    v = 1.0 - c
+    # fmt: off
+    return (
+        c + ux * ux * v, ux * uy * v - uz * s, ux * uz * v + uy * s, 0.0,
+        uy * ux * v + uz * s, c + uy * uy * v, uy * uz * v - ux * s, 0.0,
+        uz * ux * v - uy * s, uz * uy * v + ux * s, c + uz * uz * v, 0.0,
+    )
+    # fmt: on
+
+
+@njit(parallel=True, cache=True)
+def chain_fkine_kernel(q, params, axis, revolute, base, tool, out):  # pragma: no cover - compiled
+    """out[b] = base prod_j [placement(params[b, j]) motion(axis[j], q[b, j])] tool, shape (B, 4, 4):
+    the URDF chain of :class:`robacc.chain.Chain`, params (P, n, 6) [x, y, z, roll, pitch, yaw],
+    axis (n, 3) unit vectors; q and params broadcast as in :func:`fkine_kernel`."""
+    nb = out.shape[0]
+    n = revolute.shape[0]
+    nq = q.shape[0]
+    npar = params.shape[0]
+    b0 = _affine(base)
+    tl = _affine(tool)
+    for b in prange(nb):
+        qi = b if nq > 1 else b - b
+        pi = b if npar > 1 else b - b
+        t = b0
+        for j in range(n):
+            t = _mul(t, _placement(params[pi, j, 0], params[pi, j, 1], params[pi, j, 2],
+                                   params[pi, j, 3], params[pi, j, 4], params[pi, j, 5]))  # fmt: skip
+            t = _mul(t, _motion(axis[j, 0], axis[j, 1], axis[j, 2], q[qi, j], revolute[j]))
+        t = _mul(t, tl)
+        for r in range(3):
+            for c in range(4):
+                out[b, r, c] = t[4 * r + c]
+        out[b, 3, 0] = 0.0
+        out[b, 3, 1] = 0.0
+        out[b, 3, 2] = 0.0
+        out[b, 3, 3] = 1.0
+
+
 def warm_up() -> None:
     """Compile (or load from the cache) both kernels on a one-link chain."""
     q = np.zeros((1, 1))

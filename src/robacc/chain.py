@@ -33,6 +33,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robacc import _kernels
 from robacc.exceptions import InputError
 from robacc.kinematics import JointType, SerialArm, arm_fields
 
@@ -205,7 +206,30 @@ class Chain(SerialArm):
 
     def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
         """Pose of the tool frame, shape (..., 4, 4), for q (..., n) and optionally placement tables
-        (..., n, 6) instead of the nominal one."""
+        (..., n, 6) instead of the nominal one (compiled: :func:`robacc._kernels.chain_fkine_kernel`;
+        :func:`fkine_numpy` is the reference it is tested against)."""
+        qa = np.asarray(q, dtype=np.float64)
+        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
+        if qa.ndim == 0 or qa.shape[-1] != self.n:
+            raise InputError(f"{self.name} has {self.n} joints; q needs shape (..., {self.n})", key="q", value=qa.shape)
+        if pa.ndim < 2 or pa.shape[-2:] != (self.n, 6):
+            raise InputError(f"placement parameters need shape (..., {self.n}, 6)", key="params", value=pa.shape)
+        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
+        size = math.prod(batch)
+
+        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
+                return np.ascontiguousarray(a.reshape((1, *tail)))
+            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
+
+        out = np.empty((size, 4, 4))
+        axis = np.array([j.axis for j in self.links], dtype=np.float64)
+        _kernels.chain_fkine_kernel(flat(qa, (self.n,)), flat(pa, (self.n, 6)), axis, self.revolute,
+                                    np.ascontiguousarray(self.base), np.ascontiguousarray(self.tool), out)  # fmt: skip
+        return out.reshape((*batch, 4, 4))
+
+    def fkine_numpy(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """:meth:`fkine` in plain batched numpy (the reference)."""
         batch, *_, tip = self._walk(q, params)
         return tip.reshape((*batch, 4, 4))
 
