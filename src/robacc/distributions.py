@@ -273,6 +273,9 @@ class Normal(_Scipy):
     def cf_cutoff(self) -> float:
         return _GAUSS_CUTOFF / self.sigma
 
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        return rng.normal(self.mu, self.sigma, size)  # numpy's sampler directly: one pass, no scipy overhead
+
 
 class Uniform(_Scipy):
     """Flat on [lo, hi]; cf = exp(i w (lo + hi) / 2) sin(w h) / (w h), h = (hi - lo) / 2."""
@@ -294,6 +297,9 @@ class Uniform(_Scipy):
     def _cf(self, w: FloatArray) -> ComplexArray:
         h = 0.5 * (self.hi - self.lo)
         return np.exp(1j * w * self.mean()) * np.sinc(w * h / np.pi)
+
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        return rng.uniform(self.lo, self.hi, size)
 
 
 @lru_cache(maxsize=256)
@@ -350,6 +356,9 @@ class Beta(_Scipy):
         )
         k = m * (1 - m) / v - 1
         return cls(m * k, (1 - m) * k, lo, hi)
+
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        return self.lo + (self.hi - self.lo) * rng.beta(self.r, self.s, size)
 
     def mean(self) -> float:
         return self.lo + (self.hi - self.lo) * self.r / (self.r + self.s)  # eq 3.12
@@ -463,6 +472,9 @@ class Triangular(_Scipy):
         up = 2 * np.exp(1j * w * a) * _g1(w * (c - a))
         down = 2 * np.exp(1j * w * b) * _g1(-w * (b - c))
         return ((c - a) * up + (b - c) * down) / (b - a)
+
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        return rng.triangular(self.lo, self.mode, self.hi, size)
 
 
 class Fixed(Distribution):
