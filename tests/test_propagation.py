@@ -279,3 +279,21 @@ def test_monte_carlo_is_deterministic_with_its_thread_pipeline() -> None:
         np.testing.assert_array_equal(a[c].cdf_edges, b[c].cdf_edges)
     c = propagate(s, "montecarlo", samples=200_000, seed=12, components=("dX",))
     assert c["dX"].mean != a["dX"].mean
+
+
+@pytest.mark.parametrize("fixed", [True, False], ids=["fixed pose", "random configurations"])
+def test_compiled_pose_errors_equal_the_numpy_reference(fixed: bool) -> None:
+    """The fused Monte Carlo kernel (perturbed chain, position difference, rotation vector) against
+    fkine plus numpy, for errors from tiny to a few degrees, prismatic joints included."""
+    from robacc.kinematics import Link, Robot
+    from robacc.propagation.montecarlo import evaluate_block, pose_errors_numpy
+
+    rng = np.random.default_rng(8)
+    robot = Robot.from_links([Link("prismatic" if k == 2 else "revolute", *rng.normal(size=4) * 0.3) for k in range(6)],
+                             tool=np.eye(4) + np.eye(4, k=3) * 0.1)  # fmt: skip
+    ws = Workspace.fixed(rng.normal(size=6)) if fixed else Workspace.box(np.tile([-2.0, 2.0], (6, 1)))
+    q = ws.sample(rng, 5000)
+    for scale in (1e-9, 1e-3, 0.05):
+        e = rng.normal(size=(5000, 30)) * scale
+        np.testing.assert_allclose(evaluate_block(robot, ws, q, e, False), pose_errors_numpy(robot, ws, q, e),
+                                   rtol=1e-9, atol=1e-15)  # fmt: skip

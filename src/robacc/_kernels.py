@@ -183,6 +183,56 @@ def error_jacobian_kernel(q, params, revolute, base, tool, out):  # pragma: no c
 
 
 @njit(inline="always", cache=True)
+def _row_dot(t, i, nominal, ni, k):  # pragma: no cover - compiled
+    """(R_a R_n^T)_ik for the 3x4 tuple t (R_a) and nominal[ni] (R_n)."""
+    return t[4 * i] * nominal[ni, k, 0] + t[4 * i + 1] * nominal[ni, k, 1] + t[4 * i + 2] * nominal[ni, k, 2]
+
+
+@njit(parallel=True, cache=True)
+def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  # pragma: no cover - compiled
+    """out[b] = [dP; rotation vector] of the pose with link table params + errors[b] (errors (B, 5n),
+    link-major) against the nominal pose nominal[b] (N, 4, 4; N == 1 broadcasts): dP = p_actual -
+    p_nominal and the axis-angle vector of R_actual R_nominal^T, stable at small angles. One pass per
+    sample, the chain walked as in :func:`fkine_kernel`."""
+    nb = out.shape[0]
+    n = revolute.shape[0]
+    nq = q.shape[0]
+    nn = nominal.shape[0]
+    b0 = _affine(base)
+    tl = _affine(tool)
+    for b in prange(nb):
+        qi = b if nq > 1 else b - b
+        ni = b if nn > 1 else b - b
+        t = b0
+        for j in range(n):
+            theta = params[j, 0] + errors[b, 5 * j]
+            d = params[j, 1] + errors[b, 5 * j + 1]
+            if revolute[j]:
+                theta += q[qi, j]
+            else:
+                d += q[qi, j]
+            t = _mul(t, _link(theta, d, params[j, 2] + errors[b, 5 * j + 2], params[j, 3] + errors[b, 5 * j + 3],
+                              params[j, 4] + errors[b, 5 * j + 4]))  # fmt: skip
+        t = _mul(t, tl)
+        out[b, 0] = t[3] - nominal[ni, 0, 3]
+        out[b, 1] = t[7] - nominal[ni, 1, 3]
+        out[b, 2] = t[11] - nominal[ni, 2, 3]
+        # R = R_a R_n^T, r_ik = sum_j a_ij n_kj: only the trace and the skew part are needed
+        r00 = _row_dot(t, 0, nominal, ni, 0)
+        r11 = _row_dot(t, 1, nominal, ni, 1)
+        r22 = _row_dot(t, 2, nominal, ni, 2)
+        vx = 0.5 * (_row_dot(t, 2, nominal, ni, 1) - _row_dot(t, 1, nominal, ni, 2))
+        vy = 0.5 * (_row_dot(t, 0, nominal, ni, 2) - _row_dot(t, 2, nominal, ni, 0))
+        vz = 0.5 * (_row_dot(t, 1, nominal, ni, 0) - _row_dot(t, 0, nominal, ni, 1))
+        sn = math.sqrt(vx * vx + vy * vy + vz * vz)
+        cs = 0.5 * (r00 + r11 + r22 - 1.0)
+        scale = math.atan2(sn, cs) / sn if sn > 1e-8 else 1.0 + sn * sn / 6.0
+        out[b, 3] = vx * scale
+        out[b, 4] = vy * scale
+        out[b, 5] = vz * scale
+
+
+@njit(inline="always", cache=True)
 def _placement(x, y, z, roll, pitch, yaw):  # pragma: no cover - compiled
     """Trans(x, y, z) Rot(z, yaw) Rot(y, pitch) Rot(x, roll), as URDF places a joint, 3x4."""
     cr = math.cos(roll)

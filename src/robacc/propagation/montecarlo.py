@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from robacc import _kernels
 from robacc.errors import ErrorModel
-from robacc.kinematics import COMPONENTS, SerialArm
+from robacc.kinematics import COMPONENTS, Robot, SerialArm
 from robacc.propagation.result import ComponentResult, Envelope
 from robacc.workspace import Workspace
 
@@ -71,6 +71,19 @@ def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray
         return np.concatenate([np.einsum("mij,mj->mi", robot.error_jacobian(q[i : i + step]), e[i : i + step])
                                for i in range(0, size, step)])  # fmt: skip
     # a fixed configuration has one nominal pose: computed once, not per sample
+    if isinstance(robot, Robot):  # the five-parameter form: one compiled pass per sample
+        nominal = robot.fkine(ws.q)[None] if ws.q is not None else robot.fkine(q)
+        out = np.empty((size, 6))
+        _kernels.pose_error_kernel(np.ascontiguousarray(q), robot.params, np.ascontiguousarray(e), robot.revolute,
+                                   robot.base, robot.tool, np.ascontiguousarray(nominal), out)  # fmt: skip
+        return out
+    return pose_errors_numpy(robot, ws, q, e)
+
+
+def pose_errors_numpy(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray) -> FloatArray:
+    """The nonlinear pose errors (size, 6) of any arm in numpy: the reference the compiled
+    :func:`robacc._kernels.pose_error_kernel` is tested against, and the path for a URDF chain."""
+    size = q.shape[0]
     nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
     actual = robot.fkine(q, robot.params + e.reshape(size, *robot.params.shape))
     dp = actual[:, :3, 3] - nominal[:, :3, 3]
