@@ -67,6 +67,26 @@ def _affine(m):  # pragma: no cover - compiled
     # fmt: on
 
 
+@njit(inline="always", cache=True)
+def _moved(theta, d, qv, revolute):  # pragma: no cover - compiled
+    """(theta, d) of a link with its joint at qv: a revolute joint adds to theta, a prismatic one to d."""
+    if revolute:
+        return theta + qv, d
+    return theta, d + qv
+
+
+@njit(inline="always", cache=True)
+def _store(t, out, b):  # pragma: no cover - compiled
+    """out[b] = the 3x4 affine tuple t as a 4x4 homogeneous transform."""
+    for r in range(3):
+        for c in range(4):
+            out[b, r, c] = t[4 * r + c]
+    out[b, 3, 0] = 0.0
+    out[b, 3, 1] = 0.0
+    out[b, 3, 2] = 0.0
+    out[b, 3, 3] = 1.0
+
+
 @njit(parallel=True, cache=True)
 def fkine_kernel(q, params, revolute, base, tool, out):  # pragma: no cover - compiled
     """out[b] = base A_1(q_b) ... A_n(q_b) tool, shape (B, 4, 4)."""
@@ -81,21 +101,9 @@ def fkine_kernel(q, params, revolute, base, tool, out):  # pragma: no cover - co
         pi = b if npar > 1 else b - b
         t = b0
         for j in range(n):
-            theta = params[pi, j, 0]
-            d = params[pi, j, 1]
-            if revolute[j]:
-                theta += q[qi, j]
-            else:
-                d += q[qi, j]
+            theta, d = _moved(params[pi, j, 0], params[pi, j, 1], q[qi, j], revolute[j])
             t = _mul(t, _link(theta, d, params[pi, j, 2], params[pi, j, 3], params[pi, j, 4]))
-        t = _mul(t, tl)
-        for r in range(3):
-            for c in range(4):
-                out[b, r, c] = t[4 * r + c]
-        out[b, 3, 0] = 0.0
-        out[b, 3, 1] = 0.0
-        out[b, 3, 2] = 0.0
-        out[b, 3, 3] = 1.0
+        _store(_mul(t, tl), out, b)
 
 
 @njit(parallel=True, cache=True)
@@ -120,12 +128,7 @@ def error_jacobian_kernel(q, params, revolute, base, tool, out):  # pragma: no c
         pi = b if npar > 1 else b - b
         t = b0
         for j in range(n):
-            theta = params[pi, j, 0]
-            d = params[pi, j, 1]
-            if revolute[j]:
-                theta += q[qi, j]
-            else:
-                d += q[qi, j]
+            theta, d = _moved(params[pi, j, 0], params[pi, j, 1], q[qi, j], revolute[j])
             c0 = 5 * j
             ct = math.cos(theta)
             st = math.sin(theta)
@@ -205,12 +208,7 @@ def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  #
         ni = b if nn > 1 else b - b
         t = b0
         for j in range(n):
-            theta = params[j, 0] + errors[b, 5 * j]
-            d = params[j, 1] + errors[b, 5 * j + 1]
-            if revolute[j]:
-                theta += q[qi, j]
-            else:
-                d += q[qi, j]
+            theta, d = _moved(params[j, 0] + errors[b, 5 * j], params[j, 1] + errors[b, 5 * j + 1], q[qi, j], revolute[j])
             t = _mul(t, _link(theta, d, params[j, 2] + errors[b, 5 * j + 2], params[j, 3] + errors[b, 5 * j + 3],
                               params[j, 4] + errors[b, 5 * j + 4]))  # fmt: skip
         t = _mul(t, tl)
@@ -286,14 +284,7 @@ def chain_fkine_kernel(q, params, axis, revolute, base, tool, out):  # pragma: n
             t = _mul(t, _placement(params[pi, j, 0], params[pi, j, 1], params[pi, j, 2],
                                    params[pi, j, 3], params[pi, j, 4], params[pi, j, 5]))  # fmt: skip
             t = _mul(t, _motion(axis[j, 0], axis[j, 1], axis[j, 2], q[qi, j], revolute[j]))
-        t = _mul(t, tl)
-        for r in range(3):
-            for c in range(4):
-                out[b, r, c] = t[4 * r + c]
-        out[b, 3, 0] = 0.0
-        out[b, 3, 1] = 0.0
-        out[b, 3, 2] = 0.0
-        out[b, 3, 3] = 1.0
+        _store(_mul(t, tl), out, b)
 
 
 def warm_up() -> None:
