@@ -187,15 +187,10 @@ class Chain(SerialArm):
     ) -> tuple[tuple[int, ...], FloatArray, list[FloatArray], FloatArray, FloatArray]:
         """The batch shape, the placement tables (B, n, 6), each joint's parent frame F_{i-1} (B, 4, 4),
         the placements (B, n, 4, 4) and the tool pose (B, 4, 4)."""
-        qa = np.asarray(q, dtype=np.float64)
-        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
-        if qa.ndim == 0 or qa.shape[-1] != self.n:
-            raise InputError(f"{self.name} has {self.n} joints; q needs shape (..., {self.n})", key="q", value=qa.shape)
-        if pa.ndim < 2 or pa.shape[-2:] != (self.n, 6):
-            raise InputError(f"placement parameters need shape (..., {self.n}, 6)", key="params", value=pa.shape)
-        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
-        qf = np.broadcast_to(qa, (*batch, self.n)).reshape(-1, self.n)
-        table = np.broadcast_to(pa, (*batch, self.n, 6)).reshape(-1, self.n, 6)
+        batch, qf, table = self._batch(q, params)
+        size = math.prod(batch)
+        qf = np.broadcast_to(qf, (size, self.n))
+        table = np.broadcast_to(table, (size, self.n, 6))
         placed = _placements(table)
         frame = np.broadcast_to(self.base, (qf.shape[0], 4, 4))
         parents = []
@@ -208,24 +203,11 @@ class Chain(SerialArm):
         """Pose of the tool frame, shape (..., 4, 4), for q (..., n) and optionally placement tables
         (..., n, 6) instead of the nominal one (compiled: :func:`robacc._kernels.chain_fkine_kernel`;
         :func:`fkine_numpy` is the reference it is tested against)."""
-        qa = np.asarray(q, dtype=np.float64)
-        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
-        if qa.ndim == 0 or qa.shape[-1] != self.n:
-            raise InputError(f"{self.name} has {self.n} joints; q needs shape (..., {self.n})", key="q", value=qa.shape)
-        if pa.ndim < 2 or pa.shape[-2:] != (self.n, 6):
-            raise InputError(f"placement parameters need shape (..., {self.n}, 6)", key="params", value=pa.shape)
-        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
-        size = math.prod(batch)
-
-        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
-            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
-                return np.ascontiguousarray(a.reshape((1, *tail)))
-            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
-
-        out = np.empty((size, 4, 4))
+        batch, qf, table = self._batch(q, params)
+        out = np.empty((math.prod(batch), 4, 4))
         axis = np.array([j.axis for j in self.links], dtype=np.float64)
-        _kernels.chain_fkine_kernel(flat(qa, (self.n,)), flat(pa, (self.n, 6)), axis, self.revolute,
-                                    np.ascontiguousarray(self.base), np.ascontiguousarray(self.tool), out)  # fmt: skip
+        _kernels.chain_fkine_kernel(qf, table, axis, self.revolute, np.ascontiguousarray(self.base),
+                                    np.ascontiguousarray(self.tool), out)  # fmt: skip
         return out.reshape((*batch, 4, 4))
 
     def fkine_numpy(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:

@@ -173,6 +173,32 @@ class SerialArm:
         state["configurations"] = dict(state["configurations"])
         return (_rebuild, (type(self), state))
 
+    def _batch(
+        self, q: ArrayLike, params: ArrayLike | None
+    ) -> tuple[tuple[int, ...], FloatArray, FloatArray]:
+        """The broadcast batch shape of q (..., n) and parameter tables (..., n, p), and both flattened
+        C-contiguous to (B, n) and (B, n, p), or to a single row where one does not vary."""
+        width = len(self.parameters)
+        qa = np.asarray(q, dtype=np.float64)
+        if qa.ndim == 0 or qa.shape[-1] != self.n:
+            raise InputError(
+                f"{self.name} has {self.n} joints; q needs shape (..., {self.n})",
+                key="q",
+                value=qa.shape,
+            )
+        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
+        if pa.ndim < 2 or pa.shape[-2:] != (self.n, width):
+            raise InputError(f"parameter tables need shape (..., {self.n}, {width})", key="params", value=pa.shape)
+        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
+        size = math.prod(batch)
+
+        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
+                return np.ascontiguousarray(a.reshape((1, *tail)))
+            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
+
+        return batch, flat(qa, (self.n,)), flat(pa, (self.n, width))
+
     # what each kind of arm implements
     @property
     def params(self) -> FloatArray:
@@ -284,29 +310,6 @@ class Robot(SerialArm):
         return np.array([link.params for link in self.links], dtype=np.float64)
 
     # --- kinematics ---------------------------------------------------------------------------
-    def _batch(
-        self, q: ArrayLike, params: ArrayLike | None
-    ) -> tuple[tuple[int, ...], FloatArray, FloatArray]:
-        qa = np.asarray(q, dtype=np.float64)
-        if qa.ndim == 0 or qa.shape[-1] != self.n:
-            raise InputError(
-                f"{self.name} has {self.n} joints; q needs shape (..., {self.n})",
-                key="q",
-                value=qa.shape,
-            )
-        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
-        if pa.ndim < 2 or pa.shape[-2:] != (self.n, 5):
-            raise InputError(f"link parameters need shape (..., {self.n}, 5)", key="params", value=pa.shape)
-        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
-        size = math.prod(batch)
-
-        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
-            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
-                return np.ascontiguousarray(a.reshape((1, *tail)))
-            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
-
-        return batch, flat(qa, (self.n,)), flat(pa, (self.n, 5))
-
     def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
         """Pose of the tool frame, T = base A_1 ... A_N tool (thesis eqs A.3, 2.28).
 
