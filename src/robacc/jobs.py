@@ -20,10 +20,10 @@ same robacc version, or it is refused.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 import shutil
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from robacc.exceptions import InputError
+from robacc.report.files import write_atomic
 
 __all__ = ["PARTIAL", "ChunkStore", "fingerprint", "run_chunks"]
 
@@ -91,7 +92,7 @@ class ChunkStore:
         for stale in self.dir.glob(".*.part"):  # a chunk being written when the process was killed
             stale.unlink(missing_ok=True)
         if not manifest.is_file():
-            _atomic_bytes(manifest, json.dumps(self.identity, indent=2, sort_keys=True).encode())
+            write_atomic(manifest, json.dumps(self.identity, indent=2, sort_keys=True))
 
     def _path(self, i: int) -> Path:
         return self.dir / f"chunk-{i:06d}.npz"
@@ -101,20 +102,10 @@ class ChunkStore:
         return {int(p.stem.split("-")[1]) for p in self.dir.glob("chunk-*.npz")}
 
     def save(self, i: int, arrays: Arrays) -> None:
-        """Write chunk i atomically, holding Ctrl-C and SIGTERM until it is written."""
-        from robacc.report.files import interrupts_deferred
-
-        with interrupts_deferred():
-            fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=f".chunk-{i:06d}.", suffix=".part")
-            try:
-                with os.fdopen(fd, "wb") as fh:
-                    np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
-                    fh.flush()
-                    os.fsync(fh.fileno())
-                os.replace(tmp, self._path(i))
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+        """Write chunk i atomically (:func:`robacc.report.files.write_atomic`)."""
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
+        write_atomic(self._path(i), buffer.getvalue())
 
     def load(self, i: int) -> Arrays:
         with np.load(self._path(i), allow_pickle=False) as data:  # never unpickle what is on disk
@@ -126,17 +117,6 @@ class ChunkStore:
         parent = self.dir.parent
         if parent.is_dir() and not any(parent.iterdir()):
             parent.rmdir()
-
-
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:

@@ -42,20 +42,22 @@ def interrupts_deferred() -> Iterator[None]:
                 os.kill(os.getpid(), held[0])
 
 
-def write_atomic(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and an atomic rename."""
+def write_atomic(path: str | Path, data: str | bytes) -> Path:
+    """Write ``data`` (text, or bytes as they are) to ``path`` via a temporary file in the same folder
+    and an atomic rename, holding Ctrl-C and SIGTERM until it is done."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
     with interrupts_deferred():
-        return _write(p, text)
+        return _write(p, data)
 
 
-def _write(p: Path, text: str) -> Path:
+def _write(p: Path, data: str | bytes) -> Path:
     fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".part")
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; results are ordinary files
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
+        raw = data if isinstance(data, bytes) else data.encode()
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(raw)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, p)
