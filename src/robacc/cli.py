@@ -72,16 +72,16 @@ def main() -> None:
     """robacc: stochastic accuracy analysis of serial robot manipulators."""
 
 
-def resolve_robot(spec: str) -> Any:
-    """A built-in model name, or the path of a robot file."""
+def resolve_robot(spec: str, **urdf: Any) -> Any:
+    """A built-in model name, or the path of a robot file (``urdf``: base, tip, form for a URDF)."""
     from robacc import models
     from robacc.robotfile import load_robot
 
     if spec in models.names():
         return models.get(spec)
     path = Path(spec)
-    if path.suffix.lower() == ".toml" or path.exists():
-        return load_robot(path)
+    if path.suffix.lower() in (".toml", ".urdf") or path.exists():
+        return load_robot(path, **(urdf if path.suffix.lower() == ".urdf" else {}))
     raise InputError(
         f"not a built-in model nor a robot file; built-in models are {', '.join(models.names())}",
         key="ROBOT",
@@ -111,12 +111,7 @@ def models_cmd() -> None:
 @_user_errors
 def show_cmd(robot: str, length_unit: str, angle_unit: str, base: str | None, tip: str | None, form: str) -> None:
     """Show ROBOT's link table (a built-in model, a robot file or a URDF), its units and its source."""
-    if Path(robot).suffix.lower() == ".urdf":
-        from robacc.robotfile import load_robot
-
-        r = load_robot(robot, base=base, tip=tip, form=form)
-    else:
-        r = resolve_robot(robot)
+    r = resolve_robot(robot, base=base, tip=tip, form=form)
     click.echo(f"{r.name} ({r.n} joints)")
     click.echo(r.table(length_unit, angle_unit))
     for label, m in (("base", r.base), ("tool", r.tool)):
