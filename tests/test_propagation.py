@@ -237,6 +237,73 @@ def test_envelope_of_isotropic_normal_is_chi3() -> None:
     assert env.probability == pytest.approx(stats.chi(3).cdf(r / s), abs=1e-6)
 
 
+def _imhof(lams: np.ndarray, deltas: np.ndarray) -> float:
+    """P(sum_i lams_i (Z_i + deltas_i)^2 <= 1), Z_i standard normal: Imhof's (1961) inversion,
+    P = 1/2 - (1/pi) int_0^inf sin(theta(u)) / (u rho(u)) du, by adaptive quadrature."""
+    d2 = deltas**2
+
+    def f(u: float) -> float:
+        a = lams * u
+        theta = 0.5 * np.sum(np.arctan(a) + d2 * a / (1 + a * a)) - 0.5 * u
+        rho = np.prod((1 + a * a) ** 0.25) * math.exp(0.5 * np.sum(d2 * a * a / (1 + a * a)))
+        return math.sin(theta) / (u * rho)
+
+    return 0.5 - integrate.quad(f, 0, np.inf, limit=2000, epsabs=1e-13)[0] / math.pi
+
+
+def test_envelope_of_correlated_normals_against_imhof() -> None:
+    # y = A e, e four normals with means: |y|^2 is a noncentral quadratic form in normals, whose cdf
+    # Imhof's formula gives independently; the normal inputs take the rigorous Gaussian-bound path
+    from robacc.propagation.exact import envelope_probability
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(3, 4)) * 1e-3
+    sig, means = np.array([0.5, 1.0, 0.3, 0.8]), np.array([0.2e-3, 0.0, -0.1e-3, 0.05e-3])
+    lin3 = LinearCombination(np.ones(1), a[None], np.zeros((1, 4), dtype=np.intp),
+                             [[Normal(s, mean=m)] for s, m in zip(sig, means, strict=True)])  # fmt: skip
+    r = 1.3e-3
+    lam, vec = np.linalg.eigh(a @ np.diag(sig**2) @ a.T)
+    ref = _imhof(lam / r**2, (vec.T @ (a @ means)) / np.sqrt(lam))
+    env = envelope_probability(lin3, r)
+    assert env.error < 1e-6
+    assert abs(env.probability - ref) <= env.error + 1e-9
+
+
+def test_envelope_with_a_dominant_uniform_against_quadrature() -> None:
+    # y = Q (U + N1, N2, N3), U uniform much wider than the ball, Q a rotation: along U the cf decays
+    # like 1/t, the case a fixed 3D lattice handles worst. Independently,
+    # P = int_{-r}^{r} f1(t) (1 - exp(-(r^2 - t^2) / (2 s^2))) dt, f1 the density of U + N1.
+    from robacc.propagation.exact import envelope_probability
+
+    a, s1, s, r = 5e-3, 0.05e-3, 0.2e-3, 0.4e-3
+    rot = stats.special_ortho_group.rvs(3, random_state=5)
+    coef = rot @ np.array([[1.0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+    dists = [[Uniform(-a, a)], [Normal(s1)], [Normal(s)], [Normal(s)]]
+    lin3 = LinearCombination(np.ones(1), coef[None], np.zeros((1, 4), dtype=np.intp), dists)
+
+    def f1(t: float) -> float:
+        return float(special.ndtr((t + a) / s1) - special.ndtr((t - a) / s1)) / (2 * a)
+
+    ref = integrate.quad(lambda t: f1(t) * (1 - math.exp(-(r * r - t * t) / (2 * s * s))), -r, r, epsabs=1e-14)[0]
+    env = envelope_probability(lin3, r)
+    assert env.error < 1e-6
+    assert abs(env.probability - ref) <= env.error + 1e-9
+
+
+def test_envelope_without_normal_inputs_inside_a_box() -> None:
+    # y uniform on a box with the ball inside it: P = (4/3) pi r^3 / volume, exactly; no normal input,
+    # so the lattice grows until the probability settles, and that change is the reported error
+    from robacc.propagation.exact import envelope_probability
+
+    half = np.array([1.0, 1.5, 2.0]) * 1e-3
+    lin3 = LinearCombination(np.ones(1), np.eye(3)[None], np.zeros((1, 3), dtype=np.intp),
+                             [[Uniform(-h, h)] for h in half])  # fmt: skip
+    r = 0.8e-3
+    env = envelope_probability(lin3, r)
+    assert env.error < 1e-6
+    assert abs(env.probability - 4 / 3 * math.pi * r**3 / (8 * np.prod(half))) <= 2 * env.error
+
+
 def test_point_mass_when_all_errors_fixed() -> None:
     from robacc.distributions import Fixed
 

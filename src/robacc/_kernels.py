@@ -322,12 +322,13 @@ def _psi(values, offset, length, h, ti, t):  # pragma: no cover - compiled
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf_kernel(w, weights, coef, shift, table_of, values, offset, length, h, out):  # pragma: no cover
-    """out[f] = sum_m weights[m] exp(i shift[m] w[f]) prod_k psi_{table_of[m,k]}(coef[m,k] w[f]),
-    shift[m] = sum_k coef[m,k] mu_k (the node's mean), i.e. sum_m weights[m] prod_k phi_k(coef[m,k] w[f]).
+def mixture_cf_kernel(w, weights, coef, shift, gvar, table_of, values, offset, length, h, out):  # pragma: no cover
+    """out[f] = sum_m weights[m] exp(i shift[m] w[f] - gvar[m] w[f]^2 / 2)
+    prod_k psi_{table_of[m,k]}(coef[m,k] w[f]): shift[m] = the node's mean, gvar[m] = the variance of
+    its normal inputs (their cfs multiplied in closed form), the product over its other inputs.
 
-    Arrays: w (F,), weights (M,), coef (M, K), shift (M,), table_of (M, K) int, values (sum of
-    lengths,) complex, offset, length (T,) int, h (T,), out (F,) complex.
+    Arrays: w (F,), weights (M,), coef (M, K), shift (M,), gvar (M,), table_of (M, K) int, values
+    (sum of lengths,) complex, offset, length (T,) int, h (T,), out (F,) complex.
     """
     nf = w.shape[0]
     nm, nk = coef.shape
@@ -336,7 +337,7 @@ def mixture_cf_kernel(w, weights, coef, shift, table_of, values, offset, length,
         acc_re = 0.0
         acc_im = 0.0
         for m in range(nm):
-            pr = 1.0
+            pr = math.exp(-0.5 * gvar[m] * wf * wf)
             pi = 0.0
             for k in range(nk):
                 er, ei = _psi(values, offset, length, h, table_of[m, k], coef[m, k] * wf)
@@ -350,23 +351,29 @@ def mixture_cf_kernel(w, weights, coef, shift, table_of, values, offset, length,
 
 
 @njit(parallel=True, cache=True, fastmath=True)
-def mixture_cf3_kernel(w3, weights, coef3, shift3, table_of, values, offset, length, h, out):  # pragma: no cover
+def mixture_cf3_kernel(w3, weights, coef3, shift3, gcov, table_of, values, offset, length, h, out):  # pragma: no cover
     """The 3D version of :func:`mixture_cf_kernel`: frequencies w3 (F, 3), coef3 (M, 3, K), shift3
-    (M, 3) the node means; t_mk = sum_d coef3[m,d,k] w3[f,d]."""
+    (M, 3) the node means, gcov (M, 6) the covariance of the normal inputs (S00, S11, S22, S01, S02,
+    S12), whose cf is exp(-w.S.w / 2); t_mk = sum_d coef3[m,d,k] w3[f,d]."""
     nf = w3.shape[0]
     nm = coef3.shape[0]
     nk = coef3.shape[2]
     for f in prange(nf):
+        w0 = w3[f, 0]
+        w1 = w3[f, 1]
+        w2 = w3[f, 2]
         acc_re = 0.0
         acc_im = 0.0
         for m in range(nm):
-            pr = 1.0
+            quad = (gcov[m, 0] * w0 * w0 + gcov[m, 1] * w1 * w1 + gcov[m, 2] * w2 * w2
+                    + 2.0 * (gcov[m, 3] * w0 * w1 + gcov[m, 4] * w0 * w2 + gcov[m, 5] * w1 * w2))
+            pr = math.exp(-0.5 * quad)
             pi = 0.0
             for k in range(nk):
-                t = coef3[m, 0, k] * w3[f, 0] + coef3[m, 1, k] * w3[f, 1] + coef3[m, 2, k] * w3[f, 2]
+                t = coef3[m, 0, k] * w0 + coef3[m, 1, k] * w1 + coef3[m, 2, k] * w2
                 er, ei = _psi(values, offset, length, h, table_of[m, k], t)
                 pr, pi = pr * er - pi * ei, pr * ei + pi * er
-            ph = shift3[m, 0] * w3[f, 0] + shift3[m, 1] * w3[f, 1] + shift3[m, 2] * w3[f, 2]
+            ph = shift3[m, 0] * w0 + shift3[m, 1] * w1 + shift3[m, 2] * w2
             c = math.cos(ph)
             s = math.sin(ph)
             acc_re += weights[m] * (pr * c - pi * s)

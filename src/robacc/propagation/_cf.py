@@ -7,17 +7,23 @@ interpolates it with four-point Lagrange cubics (error about 0.023 h^4 E[(X - mu
 multiplies over the inputs, restores the node's phase exp(i w sum_k J_k mu_k) once, and sums over the
 weighted nodes, in parallel over frequencies. Tables grow on demand as higher frequencies are asked
 for and stay with their distribution.
+
+Normal inputs need no table: at a node their product is exp(-w^2 V_m / 2) with V_m = sum_k J_k^2
+sigma_k^2 (in 3D exp(-w.S_m.w / 2), S_m = sum_k sigma_k^2 J_k J_k^T), one exponential however many
+there are (:func:`separate`). A study whose geometric errors are normal (24 of the PUMA's 30) thus
+costs per frequency what its few other inputs cost.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from robacc import _kernels
-from robacc.distributions import Distribution
+from robacc.distributions import Distribution, Normal
 
 #: table spacing in units of 1 / sigma
 SPACING = 0.02
@@ -44,6 +50,8 @@ class CFTables:
         self.mu = np.array([d.mean() for d in self.dists])
         self.cap = np.array([math.ceil(d.cf_cutoff() / h) + 4 if math.isfinite(d.cf_cutoff()) else -1
                              for d, h in zip(self.dists, self.h, strict=True)], dtype=np.int64)  # fmt: skip
+        #: the variance of a normal distribution's row, NaN for the others (see :func:`separate`)
+        self.normal_var = np.array([d.var() if type(d) is Normal else math.nan for d in self.dists])
         self._pack()
 
     def index(self, dist: Distribution) -> int:
@@ -91,6 +99,44 @@ def _centred_table(dist: Distribution, h: float, length: int) -> NDArray[np.comp
     return table
 
 
+@dataclass(frozen=True)
+class Separated:
+    """A linear combination's nodes with their normal inputs taken out (:func:`separate`).
+
+    ``coef`` (M, K') or (M, 3, K') and ``table_of`` (M, K') are the other inputs (a column whose
+    input is normal at some nodes only has coefficient zero there); ``shift`` (M,) or (M, 3) is every
+    node's mean; ``gauss`` (M,) the variance of its normal part, or (M, 6) its covariance S00, S11,
+    S22, S01, S02, S12."""
+
+    coef: NDArray[np.float64]
+    table_of: NDArray[np.intp]
+    shift: NDArray[np.float64]
+    gauss: NDArray[np.float64]
+
+
+def separate(coef: NDArray[np.float64], table_of: NDArray[np.intp], tables: CFTables) -> Separated:
+    """Split y = sum_k coef_k e_k (coef (M, K), or (M, 3, K) for a 3-vector) into its normal part,
+    whose cf is closed-form, and the rest, whose cfs come from the tables."""
+    if not coef.size:
+        m = coef.shape[0]
+        return Separated(coef, table_of, np.zeros(coef.shape[:-1]), np.zeros((m, 6) if coef.ndim == 3 else m))
+    var = tables.normal_var[table_of]  # (M, K)
+    normal = ~np.isnan(var)
+    var = np.where(normal, var, 0.0)
+    rest = ~normal.all(axis=0)
+    if coef.ndim == 2:
+        shift = (coef * tables.mu[table_of]).sum(axis=-1)
+        gauss = np.einsum("mk,mk,mk->m", coef, coef, var)
+        kept = np.where(normal, 0.0, coef)[:, rest]
+    else:
+        shift = (coef * tables.mu[table_of][:, None, :]).sum(axis=-1)
+        s = np.einsum("mdk,mek,mk->mde", coef, coef, var)
+        gauss = np.stack([s[:, 0, 0], s[:, 1, 1], s[:, 2, 2], s[:, 0, 1], s[:, 0, 2], s[:, 1, 2]], axis=1)
+        kept = np.where(normal[:, None, :], 0.0, coef)[:, :, rest]
+    return Separated(np.ascontiguousarray(kept), np.ascontiguousarray(table_of[:, rest]),
+                     np.ascontiguousarray(shift), np.ascontiguousarray(gauss))  # fmt: skip
+
+
 def _reach(tables: CFTables, table_of: NDArray[np.intp], scale: NDArray[np.float64], wmax: float) -> None:
     """Extend every table to the largest |t| = scale * |w| its inputs will be asked for."""
     if scale.size:
@@ -100,43 +146,31 @@ def _reach(tables: CFTables, table_of: NDArray[np.intp], scale: NDArray[np.float
 
 
 def mixture_cf(
-    w: NDArray[np.float64],
-    weights: NDArray[np.float64],
-    coef: NDArray[np.float64],
-    table_of: NDArray[np.intp],
-    tables: CFTables,
+    w: NDArray[np.float64], weights: NDArray[np.float64], sep: Separated, tables: CFTables
 ) -> NDArray[np.complex128]:
-    """sum_m weights_m prod_k phi_k(coef_mk w) for every w."""
-    _reach(tables, table_of, np.abs(coef), float(np.abs(w).max()) if w.size else 0.0)
+    """sum_m weights_m prod_k phi_k(coef_mk w) for every w (the nodes as :func:`separate` left them)."""
+    _reach(tables, sep.table_of, np.abs(sep.coef), float(np.abs(w).max()) if w.size else 0.0)
     out = np.empty(w.shape, dtype=np.complex128)
-    shift = (coef * tables.mu[table_of]).sum(axis=-1) if coef.size else np.zeros(coef.shape[0])
     _kernels.mixture_cf_kernel(
-        np.ascontiguousarray(w, dtype=np.float64), weights, np.ascontiguousarray(coef), shift,
-        np.ascontiguousarray(table_of), tables.values, tables.offset, tables.length, tables.h, out,
+        np.ascontiguousarray(w, dtype=np.float64), weights, sep.coef, sep.shift, sep.gauss,
+        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
     )  # fmt: skip
     return out
 
 
 def mixture_cf3(
-    w3: NDArray[np.float64],
-    weights: NDArray[np.float64],
-    coef3: NDArray[np.float64],
-    table_of: NDArray[np.intp],
-    tables: CFTables,
+    w3: NDArray[np.float64], weights: NDArray[np.float64], sep: Separated, tables: CFTables
 ) -> NDArray[np.complex128]:
     """sum_m weights_m prod_k phi_k(coef3[m, :, k] . w3[f]) for 3D frequencies w3 (F, 3)."""
     _reach(
         tables,
-        table_of,
-        np.linalg.norm(coef3, axis=1),
+        sep.table_of,
+        np.linalg.norm(sep.coef, axis=1),
         float(np.linalg.norm(w3, axis=1).max()) if w3.size else 0.0,
     )
     out = np.empty(w3.shape[0], dtype=np.complex128)
-    shift3 = (
-        (coef3 * tables.mu[table_of][:, None, :]).sum(axis=-1) if coef3.size else np.zeros((coef3.shape[0], 3))
-    )
     _kernels.mixture_cf3_kernel(
-        np.ascontiguousarray(w3), weights, np.ascontiguousarray(coef3), shift3,
-        np.ascontiguousarray(table_of), tables.values, tables.offset, tables.length, tables.h, out,
+        np.ascontiguousarray(w3), weights, sep.coef, sep.shift, sep.gauss,
+        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
     )  # fmt: skip
     return out

@@ -22,7 +22,10 @@ configuration). Phi is inverted once:
 - **Moments** come from cumulants, which add over the independent terms; the configuration mixture
   combines raw moments.
 - **The envelope** P(|dP| <= r) is a Parseval sum over a 3D lattice: (1/V) sum_k Phi_3(w_k) B(w_k),
-  B(w) = 4 pi (sin(r|w|) - r|w| cos(r|w|)) / |w|^3 the transform of the ball.
+  B(w) = 4 pi (sin(r|w|) - r|w| cos(r|w|)) / |w|^3 the transform of the ball, in the principal axes
+  of dP's covariance. When the normal inputs alone have a positive-definite covariance, their closed
+  form cf bounds the frequencies the lattice leaves out (a rigorous error bound, reported); else the
+  lattice grows until the probability settles.
 
 Errors reported with each component: ``truncation`` (absolute density, from the frequency series),
 ``configuration`` and ``configuration_cdf`` (the largest difference in the density and in the cdf
@@ -45,7 +48,7 @@ from scipy import fft, special
 from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
 from robacc.errors import ErrorModel
 from robacc.kinematics import COMPONENTS
-from robacc.propagation._cf import CFTables, mixture_cf, mixture_cf3
+from robacc.propagation._cf import CFTables, Separated, mixture_cf, mixture_cf3, separate
 from robacc.propagation.result import ComponentResult, Envelope
 from robacc.quadrature import ConfigurationNodes
 
@@ -74,6 +77,7 @@ class LinearCombination:
     dists: list[list[Distribution]]  # per k, the choices
     _tables: CFTables | None = None
     _table_of: NDArray[np.intp] | None = None
+    _separated: Separated | None = None
 
     @classmethod
     def from_model(
@@ -143,11 +147,22 @@ class LinearCombination:
                 self._table_of[:, k] = rows[self.which[:, k]]
         return self._tables
 
+    def separated(self) -> Separated:
+        """The nodes with their normal inputs folded into one closed-form factor (kept)."""
+        if self._separated is None:
+            tables = self.tables()
+            assert self._table_of is not None
+            self._separated = separate(self.coef, self._table_of, tables)
+        return self._separated
+
     def cf(self, w: FloatArray) -> ComplexArray:
-        """Phi(w) = sum_m omega_m prod_k phi_k(coef_mk w) for a vector of w."""
-        tables = self.tables()
-        assert self._table_of is not None
-        return mixture_cf(w, self.weights, self.coef, self._table_of, tables)
+        """Phi(w) = sum_m omega_m prod_k phi_k(coef_mk w) for a vector of w (coef (M, K))."""
+        return mixture_cf(w, self.weights, self.separated(), self.tables())
+
+    def cf3(self, w3: FloatArray) -> ComplexArray:
+        """Phi_3(w) = sum_m omega_m prod_k phi_k(coef[m, :, k] . w) for 3D frequencies w3 (F, 3)
+        (coef (M, 3, K))."""
+        return mixture_cf3(w3, self.weights, self.separated(), self.tables())
 
 
 def mixture_moments(node_kappa: FloatArray, weights: FloatArray) -> tuple[float, float, float, float]:
@@ -423,50 +438,145 @@ def _sampled_envelope(lin3: LinearCombination, radius: float, atol: float, seed:
     return Envelope(radius, p, error=se, standard_error=se)
 
 
-def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1e-6) -> Envelope:
-    """P(|y| <= radius) for the 3-vector y = coef[m] e (coef (M, 3, K)), by a 3D Parseval sum.
+def _gaussian_tail_bound(lam: float, radius: float, reach: float, delta: float) -> float:
+    """An upper bound on (1/V) sum |Phi(w_k)| |B(w_k)| over the lattice points with |w_k| >= reach,
+    when |Phi(w)| <= exp(-lam |w|^2 / 2) (the normal inputs' covariance has smallest eigenvalue lam
+    at every node; every other factor has modulus <= 1) and |B(w)| <= 4 pi (1 + r|w|) / |w|^3.
 
-    The lattice starts where a normal of the smallest spread would have decayed, then doubles its
-    frequencies per dimension until the probability changes by less than ``atol`` (the last change is
-    reported as the error); a cf that decays slowly (one dominant uniform, say) needs the doubling.
+    The sum is bounded by the integral over |w| > reach - 2 delta (delta: half a lattice cell's
+    diagonal), (1 / (2 pi)^3) int 16 pi^2 exp(-lam s^2 / 2) (1 / s + r) ds, times (1 + delta / s0)^2:
+    (2 / pi) (1 + delta / s0)^2 [E1(lam s0^2 / 2) / 2 + r sqrt(pi / (2 lam)) erfc(s0 sqrt(lam / 2))]."""
+    s0 = reach - 2 * delta
+    if s0 <= 0:
+        return math.inf
+    x2 = 0.5 * lam * s0 * s0
+    tail = 0.5 * special.exp1(x2) + radius * math.sqrt(math.pi / (2 * lam)) * special.erfc(math.sqrt(x2))
+    return float(2 / math.pi * (1 + delta / s0) ** 2 * tail)
+
+
+#: the most 3D lattice points (a half lattice, by symmetry) one envelope sum may use
+ENVELOPE_POINTS = 20_000_000
+
+
+def _axis_spread(
+    lin3: LinearCombination, inputs: FloatArray, mu: FloatArray, sd: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Where each axis of y = coef e lies, (lo (3,), hi (3,)), over all nodes: the narrower of
+    mean +- 9 std and, per node, the bounded inputs' support plus the unbounded ones' mean +- 9 std
+    (a uniform error of half-width a spreads y over a, not over 9 a / sqrt(3))."""
+    lo_all, hi_all = (mu - 9 * sd).min(axis=0), (mu + 9 * sd).max(axis=0)
+    if not lin3.dists:
+        return lo_all, hi_all
+    sups = [np.array([d.support() for d in choices]) for choices in lin3.dists]  # per k, (C, 2)
+    lo_k = np.stack([sp[lin3.which[:, k], 0] for k, sp in enumerate(sups)], axis=1)[:, None, :]  # (M, 1, K)
+    hi_k = np.stack([sp[lin3.which[:, k], 1] for k, sp in enumerate(sups)], axis=1)[:, None, :]
+    bounded = np.isfinite(lo_k) & np.isfinite(hi_k)
+    c = lin3.coef
+    with np.errstate(invalid="ignore"):
+        a = np.where(bounded & (c != 0), np.minimum(c * lo_k, c * hi_k), 0.0)
+        b = np.where(bounded & (c != 0), np.maximum(c * lo_k, c * hi_k), 0.0)
+    free = ~bounded
+    g_mu = np.einsum("mdk,mk->md", np.where(free, c, 0.0), inputs[:, :, 0])
+    g_sd = np.sqrt(np.maximum(np.einsum("mdk,mk->md", np.where(free, c, 0.0) ** 2, inputs[:, :, 1]), 0.0))
+    lo_sup = (a.sum(axis=2) + g_mu - 9 * g_sd).min(axis=0)
+    hi_sup = (b.sum(axis=2) + g_mu + 9 * g_sd).max(axis=0)
+    return np.maximum(lo_all, lo_sup), np.minimum(hi_all, hi_sup)
+
+
+def _principal_axes(lin3: LinearCombination) -> LinearCombination:
+    """The same 3-vector in the principal axes of its covariance (over the nodes too): |y| does not
+    change, and the lattice's box then fits the spread, long only where y is (one dominant uniform
+    error spreads y along one direction)."""
+    inputs = lin3.input_cumulants()  # (M, K, 4)
+    var = inputs[:, :, 1]
+    mu = np.einsum("mdk,mk->md", lin3.coef, inputs[:, :, 0])
+    centre = lin3.weights @ mu
+    cov = np.einsum("m,mdk,mek,mk->de", lin3.weights, lin3.coef, lin3.coef, var)
+    cov += np.einsum("m,md,me->de", lin3.weights, mu - centre, mu - centre)
+    _, axes = np.linalg.eigh(cov)
+    coef = np.ascontiguousarray(np.einsum("de,mdk->mek", axes, lin3.coef))
+    return LinearCombination(lin3.weights, coef, lin3.which, lin3.dists)
+
+
+def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1e-6) -> Envelope:
+    """P(|y| <= radius) for the 3-vector y = coef[m] e (coef (M, 3, K)), by a 3D Parseval sum
+    (1/V) sum_k Phi_3(w_k) B(w_k) on the lattice w_k = 2 pi k / P of periods P (the spread of y plus
+    the ball, so that the periodic images of the ball do not overlap the mass).
+
+    The lattice's extent: when the normal inputs' covariance is positive definite at every node
+    (smallest eigenvalue lam), the frequencies beyond a radius R add at most
+    :func:`_gaussian_tail_bound` (a rigorous bound), and R is the smallest that puts it below ``atol``:
+    one sum, whose ``error`` is that bound. Otherwise (no or too few normal inputs) the lattice
+    starts where a normal of the smallest spread would have decayed and grows by half per dimension
+    until the probability changes by less than ``atol`` (the last change is the ``error``): a cf that
+    decays slowly (one dominant uniform, say) needs that.
     """
+    lin3 = _principal_axes(lin3)
     M = lin3.weights.size
     inputs = lin3.input_cumulants()  # (M, K, 4)
     mu = np.einsum("mdk,mk->md", lin3.coef, inputs[:, :, 0])  # (M, 3)
     sd = np.sqrt(np.maximum(np.einsum("mdk,mk->md", lin3.coef**2, inputs[:, :, 1]), 0))
-    period = (
-        np.maximum((mu + 9 * sd).max(axis=0), radius)
-        - np.minimum((mu - 9 * sd).min(axis=0), -radius)
-        + 2 * radius
-    )
-    sig = np.maximum(sd.min(axis=0), 1e-300)
-    kmax = np.ceil(math.sqrt(2 * math.log(1 / atol**2)) / sig * period / (2 * math.pi)).astype(int)
-    kmax = np.clip(kmax, 4, 48)
-    tables = lin3.tables()
-    assert lin3._table_of is not None
+    lo, hi = _axis_spread(lin3, inputs, mu, sd)
+    period = np.maximum(hi, radius) - np.minimum(lo, -radius) + 2 * radius
+    dk = 2 * math.pi / period
+    sep = lin3.separated()
+    factors = sep.coef.shape[2] + 1  # the tabulated inputs and the normal part
 
     def parseval(kmax: NDArray[np.int_]) -> float:
-        g = [np.arange(-kk, kk + 1) * 2 * math.pi / p for kk, p in zip(kmax, period, strict=True)]
-        wx, wy, wz = np.meshgrid(*g, indexing="ij")
-        w3 = np.stack([wx.ravel(), wy.ravel(), wz.ravel()], axis=1)
-        half = (w3[:, 0] > 0) | ((w3[:, 0] == 0) & ((w3[:, 1] > 0) | ((w3[:, 1] == 0) & (w3[:, 2] >= 0))))
-        w3 = w3[half]
-        mult = np.where(np.all(w3 == 0, axis=1), 1.0, 2.0)
-        ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
-        phi = mixture_cf3(w3, lin3.weights, lin3.coef, lin3._table_of, tables)  # type: ignore[arg-type]
-        # einsum, not phi @ ...: a BLAS dot splits the sum over its threads, and the bits would then
-        # depend on how many it has (a Dask worker has one); numpy's own loop gives the same everywhere
-        return float(np.einsum("f,f->", phi.real, mult * ball)) / float(np.prod(period))
+        """(1/V) sum Phi_3 B over the lattice |k_d| <= kmax[d], by its half k > 0 (Phi(-w) is the
+        conjugate of Phi(w)), in slabs of k_x of at most ~2^19 points (bounded memory)."""
+        grid_y, grid_z = np.meshgrid(np.arange(-kmax[1], kmax[1] + 1), np.arange(-kmax[2], kmax[2] + 1), indexing="ij")
+        gy, gz = grid_y.ravel(), grid_z.ravel()
+        upper = (gy > 0) | ((gy == 0) & (gz >= 0))  # the half of the k_x = 0 plane
+        per = max(1, (1 << 19) // gy.size)
+        total = 0.0
+        for x0 in range(0, int(kmax[0]) + 1, per):
+            kx = np.arange(x0, min(x0 + per, int(kmax[0]) + 1))
+            k3 = np.stack([np.repeat(kx, gy.size), np.tile(gy, kx.size), np.tile(gz, kx.size)], axis=1)
+            k3 = k3[(k3[:, 0] > 0) | np.tile(upper, kx.size)]
+            w3 = k3 * dk
+            mult = np.where(np.all(k3 == 0, axis=1), 1.0, 2.0)
+            ball = _ball_transform(radius, np.linalg.norm(w3, axis=1))
+            phi = lin3.cf3(w3)
+            # einsum, not phi @ ...: a BLAS dot splits the sum over its threads, and the bits would
+            # then depend on how many it has (a Dask worker has one); numpy's own loop is the same
+            # everywhere
+            total += float(np.einsum("f,f->", phi.real, mult * ball))
+        return total / float(np.prod(period))
 
-    work = M * max(len(lin3.dists), 1) * np.prod(2 * kmax + 1) / 2
-    if work > ENVELOPE_WORK:
+    def points(kmax: NDArray[np.int_]) -> float:
+        return float(np.prod(2 * kmax + 1)) / 2
+
+    def work(kmax: NDArray[np.int_]) -> float:
+        return M * factors * points(kmax)
+
+    # the normal part's smallest eigenvalue over the nodes
+    g = sep.gauss
+    cov = np.stack([g[:, [0, 3, 4]], g[:, [3, 1, 5]], g[:, [4, 5, 2]]], axis=1)  # (M, 3, 3)
+    lam = float(np.linalg.eigvalsh(cov)[:, 0].min()) if M else 0.0
+    delta = 0.5 * float(np.linalg.norm(dk))
+    if lam > 0:
+        reach = 4.0 / math.sqrt(lam)
+        while _gaussian_tail_bound(lam, radius, reach, delta) > atol:
+            reach *= 1.05
+        kmax = np.maximum(np.ceil(reach / dk).astype(int) - 1, 1)
+        if points(kmax) <= ENVELOPE_POINTS and work(kmax) <= ENVELOPE_WORK:
+            prob = parseval(kmax)
+            bound = _gaussian_tail_bound(lam, radius, float(((kmax + 1) * dk).min()), delta)
+            return Envelope(radius, float(min(max(prob, 0.0), 1.0)), error=bound)
+
+    sig = np.maximum(sd.min(axis=0), 1e-300)
+    kmax = np.ceil(math.sqrt(2 * math.log(1 / atol)) / sig / dk).astype(int)
+    kmax = np.clip(kmax, 4, 48)
+    if work(kmax) > ENVELOPE_WORK:
         return _sampled_envelope(lin3, radius, atol)
     prob = parseval(kmax)
     change = math.inf
-    while change > atol and np.prod(2 * kmax + 1) < 4_000_000:
-        if M * max(len(lin3.dists), 1) * np.prod(4 * kmax + 1) / 2 > ENVELOPE_WORK:
+    while change > atol:
+        grown = np.ceil(1.5 * kmax).astype(int)
+        if points(grown) > ENVELOPE_POINTS or work(grown) > ENVELOPE_WORK:
             break
-        kmax = kmax * 2
+        kmax = grown
         new = parseval(kmax)
         change, prob = abs(new - prob), new
     if change > atol:
