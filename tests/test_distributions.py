@@ -149,6 +149,46 @@ def test_sample_moments_within_standard_error(dist: Distribution) -> None:
     assert abs(x.var() - dist.var()) < 4.5 * se_var
 
 
+def test_samples_follow_the_cdf(dist: Distribution) -> None:
+    # KS against the distribution's own cdf at alpha = 1e-3, through both sampling entry points (the
+    # in-place one is what Monte Carlo uses; the beta product path is exercised by the integer shapes)
+    from scipy import stats
+
+    if "Empirical(" in repr(dist):
+        return  # it resamples the raw measurements by design (its cdf is their kernel smoothing)
+    n = 100_000
+    for x in (dist.sample(np.random.default_rng(7), n), _filled(dist, np.random.default_rng(8), n)):
+        assert stats.kstest(x, dist.cdf).statistic < 1.95 / math.sqrt(n)
+
+
+def _filled(dist: Distribution, rng: np.random.Generator, n: int) -> np.ndarray:
+    out = np.empty(n)
+    dist.sample_into(rng, out)
+    return out
+
+
+@pytest.mark.parametrize("r, s", [(2, 10), (2, 4), (1, 3), (2.5, 3), (3, 0.7), (6, 6)])
+def test_beta_product_sampler_against_the_beta_cdf(r: float, s: float) -> None:
+    # integer r or s: prod_j U_j^(1 / (a + j)) is exactly Beta(a, terms); KS at alpha = 1e-3 and the
+    # sample mean within 4.5 standard errors
+    from scipy import stats
+
+    n = 200_000
+    b = Beta(r, s, -0.5, 0.5)
+    x = b.sample(np.random.default_rng(11), n)
+    assert stats.kstest(x, b.cdf).statistic < 1.95 / math.sqrt(n)
+    assert abs(x.mean() - b.mean()) < 4.5 * b.std() / math.sqrt(n)
+    assert x.min() >= -0.5 and x.max() <= 0.5
+
+
+def test_in_place_normal_and_uniform_draw_numpys_streams() -> None:
+    # sample_into must not change what a seed gives: numpy's normal(mu, s) and uniform(lo, hi) scale
+    # the same standard draws
+    for dist, ref in ((Normal(0.3, mean=1.5), lambda g: g.normal(1.5, 0.3, 1000)),
+                      (Uniform(-2.0, 5.0), lambda g: g.uniform(-2.0, 5.0, 1000))):  # fmt: skip
+        np.testing.assert_array_equal(_filled(dist, np.random.default_rng(4), 1000), ref(np.random.default_rng(4)))
+
+
 def test_cumulants_match_the_density(dist: Distribution) -> None:
     k1, k2, k3, k4 = dist.cumulants()
     assert k1 == pytest.approx(dist.mean(), abs=1e-12) and k2 == pytest.approx(dist.var(), rel=1e-9)

@@ -362,5 +362,7 @@ def test_compiled_pose_errors_equal_the_numpy_reference(fixed: bool) -> None:
     q = ws.sample(rng, 5000)
     for scale in (1e-9, 1e-3, 0.05):
         e = rng.normal(size=(5000, 30)) * scale
+        # atol: a few ulps of poses of about 1 m (the kernel fuses multiply-adds, numpy does not), which
+        # is what the difference of two such poses can carry; still 1e-5 of the smallest errors here
         np.testing.assert_allclose(evaluate_block(robot, ws, q, e, False), pose_errors_numpy(robot, ws, q, e),
-                                   rtol=1e-9, atol=1e-15)  # fmt: skip
+                                   rtol=1e-9, atol=1e-14)  # fmt: skip

@@ -22,12 +22,13 @@ from numba import njit, prange
 @njit(inline="always", cache=True)
 def _link(theta, d, a, alpha, beta):  # pragma: no cover - compiled
     """A = Rot(z, theta) Trans(z, d) Trans(x, a) Rot(x, alpha) Rot(y, beta) (thesis eq A.3), 3x4."""
-    ct = math.cos(theta)
-    st = math.sin(theta)
-    ca = math.cos(alpha)
-    sa = math.sin(alpha)
-    cb = math.cos(beta)
-    sb = math.sin(beta)
+    return _link_cs(math.cos(theta), math.sin(theta), d, a, math.cos(alpha), math.sin(alpha),
+                    math.cos(beta), math.sin(beta))  # fmt: skip
+
+
+@njit(inline="always", cache=True)
+def _link_cs(ct, st, d, a, ca, sa, cb, sb):  # pragma: no cover - compiled
+    """:func:`_link` from the cosines and sines of theta, alpha and beta."""
     # fmt: off
     return (
         ct * cb - st * sa * sb, -st * ca, ct * sb + st * sa * cb, a * ct,
@@ -35,6 +36,34 @@ def _link(theta, d, a, alpha, beta):  # pragma: no cover - compiled
         -ca * sb, sa, ca * cb, d,
     )
     # fmt: on
+
+
+#: below this |e| (rad), cos and sin of a nominal angle plus e come from the nominal's and e's Taylor
+#: series (the first omitted terms, e^12 / 12! and e^13 / 13!, are below 1e-23)
+SMALL_ANGLE = 0.0625
+#: below this |e| (rad, 0.45 deg: every parameter error in practice) shorter series do (first omitted
+#: terms e^7 / 7! and e^8 / 8! below 5e-17 of e and of 1, under the rounding of the sum)
+TINY_ANGLE = 1.0 / 128.0
+
+
+@njit(inline="always", cache=True)
+def _cos_sin_plus(cn, sn, angle, e):  # pragma: no cover - compiled
+    """(cos, sin) of ``angle`` = nominal + e, given cn, sn the cosine and sine of the nominal: by angle
+    addition with cos e, sin e from their Taylor series when |e| < SMALL_ANGLE (a parameter error;
+    a few multiplications instead of two libm calls), else from libm."""
+    e2 = e * e
+    if abs(e) < TINY_ANGLE:
+        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
+        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+    elif abs(e) < SMALL_ANGLE:
+        # Horner forms of e - e^3/3! + ... - e^11/11! and 1 - e^2/2! + ... - e^10/10!
+        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0)
+                  * (1.0 - e2 * (1.0 / 72.0) * (1.0 - e2 * (1.0 / 110.0))))))  # fmt: skip
+        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)
+                               * (1.0 - e2 * (1.0 / 56.0) * (1.0 - e2 * (1.0 / 90.0)))))  # fmt: skip
+    else:
+        return math.cos(angle), math.sin(angle)
+    return cn * ce - sn * se, sn * ce + cn * se
 
 
 @njit(inline="always", cache=True)
@@ -186,45 +215,87 @@ def error_jacobian_kernel(q, params, revolute, base, tool, out):  # pragma: no c
 
 
 @njit(inline="always", cache=True)
-def _row_dot(t, i, nominal, ni, k):  # pragma: no cover - compiled
-    """(R_a R_n^T)_ik for the 3x4 tuple t (R_a) and nominal[ni] (R_n)."""
-    return t[4 * i] * nominal[ni, k, 0] + t[4 * i + 1] * nominal[ni, k, 1] + t[4 * i + 2] * nominal[ni, k, 2]
+def _row_dot(t, i, tn, k):  # pragma: no cover - compiled
+    """(R_a R_n^T)_ik for the 3x4 tuples t (R_a) and tn (R_n)."""
+    return t[4 * i] * tn[4 * k] + t[4 * i + 1] * tn[4 * k + 1] + t[4 * i + 2] * tn[4 * k + 2]
 
 
-@njit(parallel=True, cache=True)
+@njit(nogil=True, cache=True, fastmath={"contract"})  # fused multiply-adds, nothing else
 def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  # pragma: no cover - compiled
     """out[b] = [dP; rotation vector] of the pose with link table params + errors[b] (errors (B, 5n),
-    link-major) against the nominal pose nominal[b] (N, 4, 4; N == 1 broadcasts): dP = p_actual -
-    p_nominal and the axis-angle vector of R_actual R_nominal^T, stable at small angles. One pass per
-    sample, the chain walked as in :func:`fkine_kernel`."""
+    link-major, any layout) against the nominal pose nominal[b] (N, 4, 4; N == 1 broadcasts, N == 0:
+    computed here from q[b]): dP = p_actual - p_nominal and the axis-angle vector of
+    R_actual R_nominal^T, stable at small angles.
+    One pass per sample, the chain walked as in :func:`fkine_kernel`; the cosines and sines of the
+    nominal angles that do not change from sample to sample (alpha and beta always, theta unless a
+    revolute joint moves) are computed once and shifted by each error (:func:`_cos_sin_plus`).
+
+    Serial and without the GIL: Monte Carlo runs one per core, each on its own block, beside the
+    drawing of the next blocks (a parallel kernel would wait for its slowest thread)."""
     nb = out.shape[0]
     n = revolute.shape[0]
     nq = q.shape[0]
     nn = nominal.shape[0]
     b0 = _affine(base)
     tl = _affine(tool)
-    for b in prange(nb):
+    # nominal angles and their cosines and sines: theta (with the joint when it is fixed), alpha, beta
+    nom = np.empty((n, 3))
+    cs = np.empty((n, 3, 2))
+    for j in range(n):
+        nom[j, 0] = params[j, 0] + (q[0, j] if revolute[j] and nq == 1 else 0.0)
+        nom[j, 1] = params[j, 3]
+        nom[j, 2] = params[j, 4]
+        for i in range(3):
+            cs[j, i, 0] = math.cos(nom[j, i])
+            cs[j, i, 1] = math.sin(nom[j, i])
+    tile = np.empty((64, 5 * n))  # errors copied tile by tile: any layout reads as well as C order
+    for b in range(nb):
+        row = b % 64
+        if row == 0:
+            stop = min(b + 64, nb)
+            for c in range(5 * n):
+                for i in range(b, stop):
+                    tile[i - b, c] = errors[i, c]
+        e = tile[row]
         qi = b if nq > 1 else b - b
         ni = b if nn > 1 else b - b
         t = b0
         for j in range(n):
-            theta, d = _moved(params[j, 0] + errors[b, 5 * j], params[j, 1] + errors[b, 5 * j + 1], q[qi, j], revolute[j])
-            t = _mul(t, _link(theta, d, params[j, 2] + errors[b, 5 * j + 2], params[j, 3] + errors[b, 5 * j + 3],
-                              params[j, 4] + errors[b, 5 * j + 4]))  # fmt: skip
+            et = e[5 * j]
+            if revolute[j] and nq > 1:  # the joint moves: theta's nominal changes with the sample
+                angle = params[j, 0] + q[qi, j] + et
+                ct, st = math.cos(angle), math.sin(angle)
+                d = params[j, 1] + e[5 * j + 1]
+            else:
+                ct, st = _cos_sin_plus(cs[j, 0, 0], cs[j, 0, 1], nom[j, 0] + et, et)
+                d = params[j, 1] + e[5 * j + 1] + (0.0 if revolute[j] else q[qi, j])
+            ea = e[5 * j + 3]
+            eb = e[5 * j + 4]
+            ca, sa = _cos_sin_plus(cs[j, 1, 0], cs[j, 1, 1], nom[j, 1] + ea, ea)
+            cb, sb = _cos_sin_plus(cs[j, 2, 0], cs[j, 2, 1], nom[j, 2] + eb, eb)
+            t = _mul(t, _link_cs(ct, st, d, params[j, 2] + e[5 * j + 2], ca, sa, cb, sb))
         t = _mul(t, tl)
-        out[b, 0] = t[3] - nominal[ni, 0, 3]
-        out[b, 1] = t[7] - nominal[ni, 1, 3]
-        out[b, 2] = t[11] - nominal[ni, 2, 3]
+        if nn > 0:
+            tn = _affine(nominal[ni])
+        else:  # the nominal pose of this sample's configuration
+            tn = b0
+            for j in range(n):
+                theta, d = _moved(params[j, 0], params[j, 1], q[qi, j], revolute[j])
+                tn = _mul(tn, _link(theta, d, params[j, 2], params[j, 3], params[j, 4]))
+            tn = _mul(tn, tl)
+        out[b, 0] = t[3] - tn[3]
+        out[b, 1] = t[7] - tn[7]
+        out[b, 2] = t[11] - tn[11]
         # R = R_a R_n^T, r_ik = sum_j a_ij n_kj: only the trace and the skew part are needed
-        r00 = _row_dot(t, 0, nominal, ni, 0)
-        r11 = _row_dot(t, 1, nominal, ni, 1)
-        r22 = _row_dot(t, 2, nominal, ni, 2)
-        vx = 0.5 * (_row_dot(t, 2, nominal, ni, 1) - _row_dot(t, 1, nominal, ni, 2))
-        vy = 0.5 * (_row_dot(t, 0, nominal, ni, 2) - _row_dot(t, 2, nominal, ni, 0))
-        vz = 0.5 * (_row_dot(t, 1, nominal, ni, 0) - _row_dot(t, 0, nominal, ni, 1))
+        r00 = _row_dot(t, 0, tn, 0)
+        r11 = _row_dot(t, 1, tn, 1)
+        r22 = _row_dot(t, 2, tn, 2)
+        vx = 0.5 * (_row_dot(t, 2, tn, 1) - _row_dot(t, 1, tn, 2))
+        vy = 0.5 * (_row_dot(t, 0, tn, 2) - _row_dot(t, 2, tn, 0))
+        vz = 0.5 * (_row_dot(t, 1, tn, 0) - _row_dot(t, 0, tn, 1))
         sn = math.sqrt(vx * vx + vy * vy + vz * vz)
-        cs = 0.5 * (r00 + r11 + r22 - 1.0)
-        scale = math.atan2(sn, cs) / sn if sn > 1e-8 else 1.0 + sn * sn / 6.0
+        cs_ = 0.5 * (r00 + r11 + r22 - 1.0)
+        scale = math.atan2(sn, cs_) / sn if sn > 1e-8 else 1.0 + sn * sn / 6.0
         out[b, 3] = vx * scale
         out[b, 4] = vy * scale
         out[b, 5] = vz * scale
@@ -381,7 +452,7 @@ def mixture_cf3_kernel(w3, weights, coef3, shift3, gcov, table_of, values, offse
         out[f] = complex(acc_re, acc_im)
 
 
-@njit(cache=True)
+@njit(nogil=True, cache=True)
 def accumulate_kernel(y, centre, lo, hi, bins, sums, counts):  # pragma: no cover - compiled
     """One pass over samples y (N,): add (y - centre)^1..4 to sums (4,), count y into the histogram
     counts (bins + 2,) of [lo, hi) (index 0 below, bins + 1 above); returns (min, max) of y."""

@@ -109,6 +109,12 @@ class Distribution(ABC):
             raise TypeError("rng must be a numpy.random.Generator (np.random.default_rng(seed))")
         return np.asarray(self._sample(rng, size), dtype=np.float64)
 
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        """Fill the C-contiguous float64 array ``out`` with independent draws, in place (what Monte
+        Carlo uses: the common families write straight into their row of the error block). The
+        same draws as ``sample(rng, out.shape)``."""
+        out[...] = self.sample(rng, out.shape)
+
     def std(self) -> float:
         return math.sqrt(self.var())
 
@@ -276,6 +282,11 @@ class Normal(_Scipy):
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return rng.normal(self.mu, self.sigma, size)  # numpy's sampler directly: one pass, no scipy overhead
 
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        rng.standard_normal(out=out)  # numpy's normal(mu, sigma) is mu + sigma z of this same stream
+        out *= self.sigma
+        out += self.mu
+
 
 class Uniform(_Scipy):
     """Flat on [lo, hi]; cf = exp(i w (lo + hi) / 2) sin(w h) / (w h), h = (hi - lo) / 2."""
@@ -300,6 +311,11 @@ class Uniform(_Scipy):
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return rng.uniform(self.lo, self.hi, size)
+
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        rng.random(out=out)  # numpy's uniform(lo, hi) is lo + (hi - lo) u of this same stream
+        out *= self.hi - self.lo
+        out += self.lo
 
 
 @lru_cache(maxsize=256)
@@ -358,7 +374,24 @@ class Beta(_Scipy):
         return cls(m * k, (1 - m) * k, lo, hi)
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
-        return self.lo + (self.hi - self.lo) * rng.beta(self.r, self.s, size)
+        out = np.empty(size)
+        self.sample_into(rng, out)
+        return out
+
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        """With an integer shape up to :data:`BETA_PRODUCT_TERMS` (the thesis' beta(2, 10), beta(2, 4)),
+        the exact product of powers of uniforms (:func:`_beta_product`), about 4x faster than numpy's
+        beta sampler; else numpy's."""
+        r, s = self.r, self.s
+        if r == int(r) and r <= BETA_PRODUCT_TERMS and (r <= s or s != int(s)):
+            _beta_product(rng, s, int(r), out)  # Beta(s, r)
+            np.subtract(1.0, out, out=out)  # 1 - Beta(s, r) ~ Beta(r, s)
+        elif s == int(s) and s <= BETA_PRODUCT_TERMS:
+            _beta_product(rng, r, int(s), out)
+        else:
+            out[...] = rng.beta(r, s, out.shape)
+        out *= self.hi - self.lo
+        out += self.lo
 
     def mean(self) -> float:
         return self.lo + (self.hi - self.lo) * self.r / (self.r + self.s)  # eq 3.12
@@ -394,6 +427,26 @@ class Beta(_Scipy):
             out[idx] = np.exp(1j * wi[:, 0] * self.lo) * np.einsum("fp,p->f", np.exp(1j * wi * (width * u)), wts)
             start = stop
         return out.reshape(w.shape)
+
+
+#: the largest integer beta shape sampled as a product of powers of uniforms (see :func:`_beta_product`)
+BETA_PRODUCT_TERMS = 8
+
+
+def _beta_product(rng: np.random.Generator, a: float, terms: int, out: FloatArray) -> None:
+    """out = prod_{j < terms} U_j^(1 / (a + j)) ~ Beta(a, terms), U_j uniform, in place.
+
+    U^(1/c) ~ Beta(c, 1), and a Beta(a, b) times an independent Beta(a + b, 1) is a Beta(a, b + 1)
+    (the r-th largest of a + r - 1 uniforms when a is an integer), so the product is exactly
+    Beta(a, terms) for any real a > 0. numpy's power is vectorized: a term costs about 5 ns."""
+    rng.random(out=out)
+    np.power(out, 1.0 / a, out=out)
+    if terms > 1:
+        tmp = np.empty_like(out)
+        for j in range(1, terms):
+            rng.random(out=tmp)
+            np.power(tmp, 1.0 / (a + j), out=tmp)
+            out *= tmp
 
 
 def _beta_asymptotic_threshold(r: float, s: float) -> float:
@@ -761,6 +814,10 @@ class Mirrored(Distribution):
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return -self.base.sample(rng, size)
+
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        self.base.sample_into(rng, out)
+        np.negative(out, out=out)
 
     def _cumulants(self) -> tuple[float, float, float, float]:
         k1, k2, k3, k4 = self.base.cumulants()

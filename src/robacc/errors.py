@@ -210,20 +210,24 @@ class ErrorModel:
         return self._per_configuration(q, "var")
 
     def sample(self, q: ArrayLike, rng: np.random.Generator) -> FloatArray:
-        """One draw of all errors for each configuration q (M, n), shape (M, size)."""
+        """One draw of all errors for each configuration q (M, n), shape (M, size).
+
+        Laid out parameter by parameter (a Fortran-ordered array: each parameter's M draws are
+        contiguous), so that every distribution fills its own row in place
+        (:meth:`~robacc.distributions.Distribution.sample_into`)."""
         qa = np.asarray(q, dtype=np.float64).reshape(-1, self.n)
-        out = np.zeros((qa.shape[0], self.size))
+        out = np.zeros((self.size, qa.shape[0]))
         for k, entry in self.entries.items():
             if not isinstance(entry, Regions):  # one distribution everywhere: no selection needed
-                out[:, k] = entry.sample(rng, qa.shape[0])
+                entry.sample_into(rng, out[k])
                 continue
             which = self.assign(k, qa)
             for c, dist in enumerate(self.choices(k)):
                 mask = which == c
                 count = int(mask.sum())
                 if count:
-                    out[mask, k] = dist.sample(rng, count)
-        return out
+                    out[k, mask] = dist.sample(rng, count)
+        return out.T
 
     def gaussian_twin(self) -> ErrorModel:
         """The same model with every error replaced by a normal of the same mean and variance (Wu 1984);

@@ -8,17 +8,19 @@ first-order model y = J_e(q) e is sampled instead, which separates linearization
 error.
 
 Samples are drawn in fixed blocks of :data:`BLOCK`; block b uses the b-th child of
-``SeedSequence(seed)``. Blocks are grouped into chunks (:data:`CHUNK_BLOCKS`), the unit of work for
-a Dask worker and of what ``--resume`` keeps (:mod:`robacc.jobs`). Each block's power sums are kept
-apart and added with :func:`math.fsum` at the end, and histogram counts are integers, so the numbers
-depend on the seed and the sample count only: not on the chunk size, the scheduler or the number of
-workers. Memory stays bounded: a few numbers per block, and per component a fine histogram
-(:data:`BINS` bins over a range fixed by the first block, with under- and overflow).
+``SeedSequence(seed)`` with numpy's SFC64 bit generator. Two threads each draw and evaluate whole
+blocks. Blocks are grouped into chunks (:data:`CHUNK_BLOCKS`), the unit of work for a Dask worker and
+of what ``--resume`` keeps (:mod:`robacc.jobs`). Each block's power sums are kept apart and added with
+:func:`math.fsum` at the end, and histogram counts are integers, so the numbers depend on the seed
+and the sample count only: not on the chunk size, the scheduler or the number of workers. Memory
+stays bounded: a few numbers per block, and per component a fine histogram (:data:`BINS` bins over a
+range fixed by the first block, with under- and overflow).
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator
@@ -62,22 +64,55 @@ def sample_block(
     return q, model.sample(q, rng)
 
 
-def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray, linear: bool) -> FloatArray:
-    """The six errors (size, 6) of the sampled configurations and parameter errors: J e for the
-    first-order model, else the nonlinear pose difference (position, rotation vector)."""
-    size = q.shape[0]
-    if linear:  # the Jacobians in slices of at most ~64 MB, whatever the number of links
-        step = max(1, (64 << 20) // (6 * 8 * robot.n_parameters))
-        return np.concatenate([np.einsum("mij,mj->mi", robot.error_jacobian(q[i : i + step]), e[i : i + step])
-                               for i in range(0, size, step)])  # fmt: skip
-    # a fixed configuration has one nominal pose: computed once, not per sample
+#: held while a parallel compiled kernel runs from a Monte Carlo thread (Jacobians of a random
+#: configuration, a URDF chain's kinematics): one at a time, each using every core
+_PARALLEL = threading.Lock()
+
+
+def evaluator(robot: SerialArm, ws: Workspace, linear: bool) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The function (q (size, n), e (size, 5n)) -> the six errors (size, 6) for blocks of one run: J e
+    for the first-order model, else the nonlinear pose difference (position, rotation vector). What
+    every block shares (a fixed configuration's nominal pose or Jacobian) is computed here, once.
+    Safe to call from several threads at once; the five-parameter arm's nonlinear path runs a serial
+    kernel without the GIL, the others take :data:`_PARALLEL`."""
+    if linear:
+        if ws.q is not None:  # one configuration, one Jacobian
+            jac = robot.error_jacobian(ws.q)
+            return lambda q, e: np.einsum("mj,ij->mi", e, jac)  # numpy's loop, not BLAS: same bits anywhere
+
+        def first_order(q: FloatArray, e: FloatArray) -> FloatArray:
+            step = max(1, (64 << 20) // (6 * 8 * robot.n_parameters))  # Jacobians in slices of <= ~64 MB
+            parts = []
+            for i in range(0, q.shape[0], step):
+                with _PARALLEL:
+                    jac_i = robot.error_jacobian(q[i : i + step])
+                parts.append(np.einsum("mij,mj->mi", jac_i, e[i : i + step]))
+            return np.concatenate(parts)
+
+        return first_order
     if isinstance(robot, Robot):  # the five-parameter form: one compiled pass per sample
-        nominal = robot.fkine(ws.q)[None] if ws.q is not None else robot.fkine(q)
-        out = np.empty((size, 6))
-        _kernels.pose_error_kernel(np.ascontiguousarray(q), robot.params, np.ascontiguousarray(e), robot.revolute,
-                                   robot.base, robot.tool, np.ascontiguousarray(nominal), out)  # fmt: skip
-        return out
-    return pose_errors_numpy(robot, ws, q, e)
+        # a fixed configuration has one nominal pose; otherwise the kernel computes each sample's
+        nominal = robot.fkine(ws.q)[None] if ws.q is not None else np.zeros((0, 4, 4))
+
+        def nonlinear(q: FloatArray, e: FloatArray) -> FloatArray:
+            out = np.empty((q.shape[0], 6))
+            _kernels.pose_error_kernel(np.ascontiguousarray(q), robot.params, e, robot.revolute,
+                                       robot.base, robot.tool, nominal, out)  # fmt: skip
+            return out
+
+        return nonlinear
+
+    def chain(q: FloatArray, e: FloatArray) -> FloatArray:
+        with _PARALLEL:
+            return pose_errors_numpy(robot, ws, q, e)
+
+    return chain
+
+
+def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray, linear: bool) -> FloatArray:
+    """The six errors (size, 6) of sampled configurations q and parameter errors e (see
+    :func:`evaluator`)."""
+    return evaluator(robot, ws, linear)(q, e)
 
 
 def pose_errors_numpy(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray) -> FloatArray:
@@ -145,12 +180,10 @@ class Accumulator:
         )
 
 
-def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 2) -> Iterator[T]:
+def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 3) -> Iterator[T]:
     """func(item) for every item, in order, computed by a small thread pool at most ``ahead`` items in
-    advance: the next blocks' errors are drawn (numpy's samplers release the GIL) while the compiled
-    kinematics evaluate the current one in the calling thread, so no two compiled parallel kernels run
-    at once. Memory stays bounded, and the numbers do not depend on the threads: each block has its
-    own seed."""
+    advance (one per core): memory stays bounded, and the numbers do not depend on the threads, since
+    each block has its own seed."""
     with ThreadPoolExecutor(max_workers=ahead) as pool:
         pending: deque[Future[T]] = deque()
         it = iter(items)
@@ -176,19 +209,24 @@ def error_blocks(
     blocks: range | None = None,
 ) -> Iterator[tuple[FloatArray, FloatArray]]:
     """The six errors (size, 6) and configurations (size, n) of ``samples`` draws, block by block:
-    block b is BLOCK draws from the b-th child of ``SeedSequence(seed)``, cut to the sample count, so
-    the numbers depend on the seed and the count only (``blocks`` picks some of them). The next blocks'
-    errors are drawn in a thread while the kinematics evaluate the current one (see :func:`_in_order`)."""
+    block b is BLOCK draws from the b-th child of ``SeedSequence(seed)`` (bit generator SFC64), cut to
+    the sample count, so the numbers depend on the seed and the count only (``blocks`` picks some of
+    them).
+
+    Two threads each draw and evaluate whole blocks (see :func:`_in_order`): numpy's samplers and
+    the serial pose-error kernel release the GIL, so the two cores work on two blocks at once."""
     nblocks = max(1, math.ceil(samples / BLOCK))
     children = np.random.SeedSequence(seed).spawn(nblocks)
     order = list(blocks if blocks is not None else range(nblocks))
+    evaluate = evaluator(robot, ws, linear)
 
-    def draw(b: int) -> tuple[FloatArray, FloatArray]:
-        return sample_block(ws, model, np.random.default_rng(children[b]), BLOCK)
+    def block(b: int) -> tuple[FloatArray, FloatArray]:
+        q_b, e_b = sample_block(ws, model, np.random.Generator(np.random.SFC64(children[b])), BLOCK)
+        return evaluate(q_b, e_b), q_b
 
-    for b, (q_b, e_b) in zip(order, _in_order(draw, order), strict=True):
+    for b, (y_b, q_b) in zip(order, _in_order(block, order), strict=True):
         size = min(BLOCK, samples - b * BLOCK)
-        yield evaluate_block(robot, ws, q_b, e_b, linear)[:size], q_b[:size]
+        yield y_b[:size], q_b[:size]
 
 
 def pilot(
