@@ -220,15 +220,56 @@ def _row_dot(t, i, tn, k):  # pragma: no cover - compiled
     return t[4 * i] * tn[4 * k] + t[4 * i + 1] * tn[4 * k + 1] + t[4 * i + 2] * tn[4 * k + 2]
 
 
+#: samples per tile of :func:`pose_error_kernel`: its arrays (about 40 x TILE floats) stay in L1
+TILE = 64
+
+
+@njit(inline="always", cache=True)
+def _shifted_tile(cn, sn, nominal, errors, b0, m, col, c_out, s_out):  # pragma: no cover - compiled
+    """c_out[i], s_out[i] = cos, sin(nominal + errors[b0 + i, col]) for i < m: one branch-free
+    (vectorizable) loop with the short series when every error of the tile is below TINY_ANGLE, else
+    :func:`_cos_sin_plus` sample by sample."""
+    big = 0.0
+    for i in range(m):
+        big = max(big, abs(errors[b0 + i, col]))
+    if big < TINY_ANGLE:
+        for i in range(m):
+            e = errors[b0 + i, col]
+            e2 = e * e
+            se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
+            ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+            c_out[i] = cn * ce - sn * se
+            s_out[i] = sn * ce + cn * se
+    else:
+        for i in range(m):
+            e = errors[b0 + i, col]
+            c_out[i], s_out[i] = _cos_sin_plus(cn, sn, nominal + e, e)
+
+
+@njit(inline="always", cache=True)
+def _tile_mul(t, a, u, m):  # pragma: no cover - compiled
+    """u = t a for tiles of 3x4 affine matrices, entry r of sample i at [r, i], i < m."""
+    for r in range(3):
+        for i in range(m):
+            t0, t1, t2 = t[4 * r, i], t[4 * r + 1, i], t[4 * r + 2, i]
+            u[4 * r, i] = t0 * a[0, i] + t1 * a[4, i] + t2 * a[8, i]
+            u[4 * r + 1, i] = t0 * a[1, i] + t1 * a[5, i] + t2 * a[9, i]
+            u[4 * r + 2, i] = t0 * a[2, i] + t1 * a[6, i] + t2 * a[10, i]
+            u[4 * r + 3, i] = t0 * a[3, i] + t1 * a[7, i] + t2 * a[11, i] + t[4 * r + 3, i]
+
+
 @njit(nogil=True, cache=True, fastmath={"contract"})  # fused multiply-adds, nothing else
 def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  # pragma: no cover - compiled
     """out[b] = [dP; rotation vector] of the pose with link table params + errors[b] (errors (B, 5n),
     link-major, any layout) against the nominal pose nominal[b] (N, 4, 4; N == 1 broadcasts, N == 0:
     computed here from q[b]): dP = p_actual - p_nominal and the axis-angle vector of
     R_actual R_nominal^T, stable at small angles.
-    One pass per sample, the chain walked as in :func:`fkine_kernel`; the cosines and sines of the
-    nominal angles that do not change from sample to sample (alpha and beta always, theta unless a
-    revolute joint moves) are computed once and shifted by each error (:func:`_cos_sin_plus`).
+
+    The chain is walked for a tile of :data:`TILE` samples at once, link by link, each entry of the
+    3x4 running product an array over the tile: the loops are branch-free and vectorize. The cosines
+    and sines of the nominal angles that do not change from sample to sample (alpha and beta always,
+    theta unless a revolute joint moves) are computed once and shifted by each error
+    (:func:`_shifted_tile`). The same arithmetic as :func:`fkine_kernel` per sample, up to rounding.
 
     Serial and without the GIL: Monte Carlo runs one per core, each on its own block, beside the
     drawing of the next blocks (a parallel kernel would wait for its slowest thread)."""
@@ -236,69 +277,95 @@ def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  #
     n = revolute.shape[0]
     nq = q.shape[0]
     nn = nominal.shape[0]
-    b0 = _affine(base)
+    b0t = _affine(base)
     tl = _affine(tool)
-    # nominal angles and their cosines and sines: theta (with the joint when it is fixed), alpha, beta
-    nom = np.empty((n, 3))
+    nom = np.empty((n, 3))  # nominal theta (with the joint when it is fixed), alpha, beta
     cs = np.empty((n, 3, 2))
     for j in range(n):
         nom[j, 0] = params[j, 0] + (q[0, j] if revolute[j] and nq == 1 else 0.0)
         nom[j, 1] = params[j, 3]
         nom[j, 2] = params[j, 4]
-        for i in range(3):
-            cs[j, i, 0] = math.cos(nom[j, i])
-            cs[j, i, 1] = math.sin(nom[j, i])
-    tile = np.empty((64, 5 * n))  # errors copied tile by tile: any layout reads as well as C order
-    for b in range(nb):
-        row = b % 64
-        if row == 0:
-            stop = min(b + 64, nb)
-            for c in range(5 * n):
-                for i in range(b, stop):
-                    tile[i - b, c] = errors[i, c]
-        e = tile[row]
-        qi = b if nq > 1 else b - b
-        ni = b if nn > 1 else b - b
-        t = b0
+        for k in range(3):
+            cs[j, k, 0] = math.cos(nom[j, k])
+            cs[j, k, 1] = math.sin(nom[j, k])
+    t = np.empty((12, TILE))
+    a = np.empty((12, TILE))
+    u = np.empty((12, TILE))
+    trig = np.empty((7, TILE))  # cos, sin of theta, alpha, beta; d
+    for start in range(0, nb, TILE):
+        m = min(TILE, nb - start)
+        for r in range(12):
+            for i in range(m):
+                t[r, i] = b0t[r]
         for j in range(n):
-            et = e[5 * j]
+            c5 = 5 * j
             if revolute[j] and nq > 1:  # the joint moves: theta's nominal changes with the sample
-                angle = params[j, 0] + q[qi, j] + et
-                ct, st = math.cos(angle), math.sin(angle)
-                d = params[j, 1] + e[5 * j + 1]
+                for i in range(m):
+                    angle = params[j, 0] + q[start + i, j] + errors[start + i, c5]
+                    trig[0, i] = math.cos(angle)
+                    trig[1, i] = math.sin(angle)
             else:
-                ct, st = _cos_sin_plus(cs[j, 0, 0], cs[j, 0, 1], nom[j, 0] + et, et)
-                d = params[j, 1] + e[5 * j + 1] + (0.0 if revolute[j] else q[qi, j])
-            ea = e[5 * j + 3]
-            eb = e[5 * j + 4]
-            ca, sa = _cos_sin_plus(cs[j, 1, 0], cs[j, 1, 1], nom[j, 1] + ea, ea)
-            cb, sb = _cos_sin_plus(cs[j, 2, 0], cs[j, 2, 1], nom[j, 2] + eb, eb)
-            t = _mul(t, _link_cs(ct, st, d, params[j, 2] + e[5 * j + 2], ca, sa, cb, sb))
-        t = _mul(t, tl)
-        if nn > 0:
-            tn = _affine(nominal[ni])
-        else:  # the nominal pose of this sample's configuration
-            tn = b0
-            for j in range(n):
-                theta, d = _moved(params[j, 0], params[j, 1], q[qi, j], revolute[j])
-                tn = _mul(tn, _link(theta, d, params[j, 2], params[j, 3], params[j, 4]))
-            tn = _mul(tn, tl)
-        out[b, 0] = t[3] - tn[3]
-        out[b, 1] = t[7] - tn[7]
-        out[b, 2] = t[11] - tn[11]
-        # R = R_a R_n^T, r_ik = sum_j a_ij n_kj: only the trace and the skew part are needed
-        r00 = _row_dot(t, 0, tn, 0)
-        r11 = _row_dot(t, 1, tn, 1)
-        r22 = _row_dot(t, 2, tn, 2)
-        vx = 0.5 * (_row_dot(t, 2, tn, 1) - _row_dot(t, 1, tn, 2))
-        vy = 0.5 * (_row_dot(t, 0, tn, 2) - _row_dot(t, 2, tn, 0))
-        vz = 0.5 * (_row_dot(t, 1, tn, 0) - _row_dot(t, 0, tn, 1))
-        sn = math.sqrt(vx * vx + vy * vy + vz * vz)
-        cs_ = 0.5 * (r00 + r11 + r22 - 1.0)
-        scale = math.atan2(sn, cs_) / sn if sn > 1e-8 else 1.0 + sn * sn / 6.0
-        out[b, 3] = vx * scale
-        out[b, 4] = vy * scale
-        out[b, 5] = vz * scale
+                _shifted_tile(cs[j, 0, 0], cs[j, 0, 1], nom[j, 0], errors, start, m, c5, trig[0], trig[1])
+            _shifted_tile(cs[j, 1, 0], cs[j, 1, 1], nom[j, 1], errors, start, m, c5 + 3, trig[2], trig[3])
+            _shifted_tile(cs[j, 2, 0], cs[j, 2, 1], nom[j, 2], errors, start, m, c5 + 4, trig[4], trig[5])
+            for i in range(m):
+                trig[6, i] = params[j, 1] + errors[start + i, c5 + 1]  # d
+            if not revolute[j]:
+                for i in range(m):
+                    trig[6, i] += q[start + i if nq > 1 else 0, j]
+            for i in range(m):
+                ct, st, ca, sa, cb, sb = trig[0, i], trig[1, i], trig[2, i], trig[3, i], trig[4, i], trig[5, i]
+                d = trig[6, i]
+                al = params[j, 2] + errors[start + i, c5 + 2]
+                a[0, i] = ct * cb - st * sa * sb
+                a[1, i] = -st * ca
+                a[2, i] = ct * sb + st * sa * cb
+                a[3, i] = al * ct
+                a[4, i] = st * cb + ct * sa * sb
+                a[5, i] = ct * ca
+                a[6, i] = st * sb - ct * sa * cb
+                a[7, i] = al * st
+                a[8, i] = -ca * sb
+                a[9, i] = sa
+                a[10, i] = ca * cb
+                a[11, i] = d
+            _tile_mul(t, a, u, m)
+            t, u = u, t
+        for r in range(12):
+            for i in range(m):
+                a[r, i] = tl[r]
+        _tile_mul(t, a, u, m)
+        t, u = u, t
+        for i in range(m):
+            b = start + i
+            qi = b if nq > 1 else b - b
+            ni = b if nn > 1 else b - b
+            tt = (t[0, i], t[1, i], t[2, i], t[3, i], t[4, i], t[5, i], t[6, i], t[7, i],
+                  t[8, i], t[9, i], t[10, i], t[11, i])  # fmt: skip
+            if nn > 0:
+                tn = _affine(nominal[ni])
+            else:  # the nominal pose of this sample's configuration
+                tn = b0t
+                for j in range(n):
+                    theta, d = _moved(params[j, 0], params[j, 1], q[qi, j], revolute[j])
+                    tn = _mul(tn, _link(theta, d, params[j, 2], params[j, 3], params[j, 4]))
+                tn = _mul(tn, tl)
+            out[b, 0] = tt[3] - tn[3]
+            out[b, 1] = tt[7] - tn[7]
+            out[b, 2] = tt[11] - tn[11]
+            # R = R_a R_n^T, r_ik = sum_j a_ij n_kj: only the trace and the skew part are needed
+            r00 = _row_dot(tt, 0, tn, 0)
+            r11 = _row_dot(tt, 1, tn, 1)
+            r22 = _row_dot(tt, 2, tn, 2)
+            vx = 0.5 * (_row_dot(tt, 2, tn, 1) - _row_dot(tt, 1, tn, 2))
+            vy = 0.5 * (_row_dot(tt, 0, tn, 2) - _row_dot(tt, 2, tn, 0))
+            vz = 0.5 * (_row_dot(tt, 1, tn, 0) - _row_dot(tt, 0, tn, 1))
+            sn = math.sqrt(vx * vx + vy * vy + vz * vz)
+            cos_angle = 0.5 * (r00 + r11 + r22 - 1.0)
+            scale = math.atan2(sn, cos_angle) / sn if sn > 1e-8 else 1.0 + sn * sn / 6.0
+            out[b, 3] = vx * scale
+            out[b, 4] = vy * scale
+            out[b, 5] = vz * scale
 
 
 @njit(inline="always", cache=True)

@@ -95,7 +95,7 @@ def evaluator(robot: SerialArm, ws: Workspace, linear: bool) -> Callable[[FloatA
         nominal = robot.fkine(ws.q)[None] if ws.q is not None else np.zeros((0, 4, 4))
 
         def nonlinear(q: FloatArray, e: FloatArray) -> FloatArray:
-            out = np.empty((q.shape[0], 6))
+            out = np.empty((6, q.shape[0])).T  # component by component: each one is tallied alone
             _kernels.pose_error_kernel(np.ascontiguousarray(q), robot.params, e, robot.revolute,
                                        robot.base, robot.tool, nominal, out)  # fmt: skip
             return out
@@ -180,7 +180,7 @@ class Accumulator:
         )
 
 
-def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 3) -> Iterator[T]:
+def _in_order(func: Callable[[int], T], items: list[int], ahead: int = 2) -> Iterator[T]:
     """func(item) for every item, in order, computed by a small thread pool at most ``ahead`` items in
     advance (one per core): memory stays bounded, and the numbers do not depend on the threads, since
     each block has its own seed."""
