@@ -366,3 +366,19 @@ def test_compiled_pose_errors_equal_the_numpy_reference(fixed: bool) -> None:
         # is what the difference of two such poses can carry; still 1e-5 of the smallest errors here
         np.testing.assert_allclose(evaluate_block(robot, ws, q, e, False), pose_errors_numpy(robot, ws, q, e),
                                    rtol=1e-9, atol=1e-14)  # fmt: skip
+
+
+def test_lattice_cf_equals_the_direct_sum() -> None:
+    # the phase recurrence of cf_lattice (restarted every LATTICE_CHUNK frequencies) against the
+    # direct sum over nodes with cos and sin at every frequency, over nodes, regions and normal inputs
+    rng = np.random.default_rng(5)
+    m = 40
+    dists = [[Normal(0.2, mean=0.05)], [Beta(2, 10, -0.5, 0.5), Uniform(-0.3, 0.4)], [Mirrored(Beta(2, 4, -0.5, 0.5))]]
+    which = np.stack([np.zeros(m, int), rng.integers(0, 2, m), np.zeros(m, int)], axis=1)
+    lin = LinearCombination(rng.random(m) / m, rng.normal(size=(m, 3)), which, dists)
+    dk, k0, count = 0.37, 11, 300
+    w = (k0 + np.arange(count)) * dk
+    direct = np.array([sum(lin.weights[i] * np.prod([d[which[i, k]].cf(np.array([lin.coef[i, k] * wf]))[0]
+                                                     for k, d in enumerate(dists)]) for i in range(m)) for wf in w])  # fmt: skip
+    np.testing.assert_allclose(lin.cf_lattice(k0, count, dk), direct, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(lin.cf_lattice(k0, count, dk), lin.cf(w), rtol=0, atol=1e-12)

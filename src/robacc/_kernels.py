@@ -488,6 +488,49 @@ def mixture_cf_kernel(w, weights, coef, shift, gvar, table_of, values, offset, l
         out[f] = complex(acc_re, acc_im)
 
 
+#: frequencies per parallel task of :func:`mixture_cf_lattice_kernel`; each task restarts its phase
+#: recurrence from cos and sin, so the rounding it accumulates stays below 1e-14
+LATTICE_CHUNK = 32
+
+
+@njit(parallel=True, cache=True, fastmath=True)
+def mixture_cf_lattice_kernel(k0, count, dk, weights, coef, shift, gvar, table_of, values, offset, length, h,
+                              out):  # pragma: no cover - compiled  # fmt: skip
+    """:func:`mixture_cf_kernel` on the lattice w_f = (k0 + f) dk, f < count: the node's phase
+    exp(i shift[m] w_f) advances by one complex rotation per frequency instead of a cos and a sin, and
+    the Gaussian factor is skipped at nodes without normal inputs. Frequencies go in tasks of
+    :data:`LATTICE_CHUNK`, nodes in the inner loop (the same sums as the general kernel, up to
+    rounding; the same bits however many threads run)."""
+    nm, nk = coef.shape
+    chunks = (count + LATTICE_CHUNK - 1) // LATTICE_CHUNK
+    for c in prange(chunks):
+        f0 = c * LATTICE_CHUNK
+        f1 = min(count, f0 + LATTICE_CHUNK)
+        acc_re = np.zeros(f1 - f0)
+        acc_im = np.zeros(f1 - f0)
+        for m in range(nm):
+            ph = shift[m] * (k0 + f0) * dk
+            cr = math.cos(ph)
+            ci = math.sin(ph)
+            step = shift[m] * dk
+            rr = math.cos(step)
+            ri = math.sin(step)
+            g = gvar[m]
+            wm = weights[m]
+            for f in range(f0, f1):
+                wf = (k0 + f) * dk
+                pr = math.exp(-0.5 * g * wf * wf) if g != 0.0 else 1.0
+                pi = 0.0
+                for k in range(nk):
+                    er, ei = _psi(values, offset, length, h, table_of[m, k], coef[m, k] * wf)
+                    pr, pi = pr * er - pi * ei, pr * ei + pi * er
+                acc_re[f - f0] += wm * (pr * cr - pi * ci)
+                acc_im[f - f0] += wm * (pr * ci + pi * cr)
+                cr, ci = cr * rr - ci * ri, cr * ri + ci * rr
+        for f in range(f0, f1):
+            out[f] = complex(acc_re[f - f0], acc_im[f - f0])
+
+
 @njit(parallel=True, cache=True, fastmath=True)
 def mixture_cf3_kernel(w3, weights, coef3, shift3, gcov, table_of, values, offset, length, h, out):  # pragma: no cover
     """The 3D version of :func:`mixture_cf_kernel`: frequencies w3 (F, 3), coef3 (M, 3, K), shift3

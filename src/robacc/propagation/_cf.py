@@ -158,6 +158,19 @@ def mixture_cf(
     return out
 
 
+def mixture_cf_lattice(
+    k0: int, count: int, dk: float, weights: NDArray[np.float64], sep: Separated, tables: CFTables
+) -> NDArray[np.complex128]:
+    """:func:`mixture_cf` at w = (k0 + f) dk, f = 0 .. count - 1 (by phase recurrence)."""
+    _reach(tables, sep.table_of, np.abs(sep.coef), abs(k0 + count - 1) * dk)
+    out = np.empty(count, dtype=np.complex128)
+    _kernels.mixture_cf_lattice_kernel(
+        int(k0), int(count), float(dk), weights, sep.coef, sep.shift, sep.gauss,
+        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
+    )  # fmt: skip
+    return out
+
+
 def mixture_cf3(
     w3: NDArray[np.float64], weights: NDArray[np.float64], sep: Separated, tables: CFTables
 ) -> NDArray[np.complex128]:

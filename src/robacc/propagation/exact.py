@@ -12,8 +12,9 @@ configuration). Phi is inverted once:
   lattice of L cells (the grid plus a margin of a quarter of its width on each side, period P = L dx)
   the averages are (1/P) sum_k Phi(w_k) sinc(w_k dx / 2) exp(-i w_k x_j), w_k = 2 pi k / P, summed by
   one FFT after folding frequencies beyond the lattice's own onto it (Poisson summation). Frequencies
-  are added in blocks until a block adds less than the tolerance; the last block's size is reported as
-  the truncation error. An integrable singularity (the thesis' 1-DOF dY at 0) thus gives a finite,
+  are added in blocks until a block adds less than the tolerance (1e-7 of the peak at a fixed
+  configuration, 1e-5 over a random one, whose configuration error is larger); the last block's size
+  is reported as the truncation error. An integrable singularity (the thesis' 1-DOF dY at 0) thus gives a finite,
   correct cell value instead of a spike.
 - **Closed-form nodes.** A configuration whose component is dominated by one input (the others spread
   less than a cell), or whose whole spread is below a cell, has a cf that decays slowly on the
@@ -45,10 +46,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import fft, special
 
-from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
+from robacc.distributions import Distribution, cumulants_from_raw
 from robacc.errors import ErrorModel
 from robacc.kinematics import COMPONENTS
-from robacc.propagation._cf import CFTables, Separated, mixture_cf, mixture_cf3, separate
+from robacc.propagation._cf import CFTables, Separated, mixture_cf, mixture_cf3, mixture_cf_lattice, separate
 from robacc.propagation.result import ComponentResult, Envelope
 from robacc.quadrature import ConfigurationNodes
 
@@ -159,6 +160,10 @@ class LinearCombination:
         """Phi(w) = sum_m omega_m prod_k phi_k(coef_mk w) for a vector of w (coef (M, K))."""
         return mixture_cf(w, self.weights, self.separated(), self.tables())
 
+    def cf_lattice(self, k0: int, count: int, dk: float) -> ComplexArray:
+        """:meth:`cf` at w = (k0 + f) dk, f = 0 .. count - 1 (faster: the phases by recurrence)."""
+        return mixture_cf_lattice(k0, count, dk, self.weights, self.separated(), self.tables())
+
     def cf3(self, w3: FloatArray) -> ComplexArray:
         """Phi_3(w) = sum_m omega_m prod_k phi_k(coef[m, :, k] . w) for 3D frequencies w3 (F, 3)
         (coef (M, 3, K))."""
@@ -167,10 +172,10 @@ class LinearCombination:
 
 def mixture_moments(node_kappa: FloatArray, weights: FloatArray) -> tuple[float, float, float, float]:
     """Mean, std, skewness, Pearson kurtosis of the node mixture."""
-    raw = np.zeros(5)
-    for kap, w in zip(node_kappa, weights, strict=True):
-        raw += w * np.array(raw_moments(kap))
-    k1, k2, k3, k4 = cumulants_from_raw(raw)
+    k1, k2, k3, k4 = node_kappa.T  # each (M,); raw moments per node (distributions.raw_moments), then mixed
+    per_node = np.stack([np.ones_like(k1), k1, k2 + k1**2, k3 + 3 * k2 * k1 + k1**3,
+                         k4 + 4 * k3 * k1 + 3 * k2**2 + 6 * k2 * k1**2 + k1**4])  # fmt: skip
+    k1, k2, k3, k4 = cumulants_from_raw(np.einsum("m,rm->r", weights, per_node))
     k2 = max(k2, 0.0)
     sd = math.sqrt(k2)
     if sd == 0:
@@ -318,7 +323,7 @@ def density(
         block = max(1, min(block, kmax_all - k0))
         k = np.arange(k0, k0 + block)
         w = k * dk
-        phi = wide.cf(w) if wide is not None else np.zeros(w.shape, dtype=np.complex128)
+        phi = wide.cf_lattice(k0, block, dk) if wide is not None else np.zeros(w.shape, dtype=np.complex128)
         terms = phi * np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
         terms *= np.where(k == 0, 1.0, 2.0)
         np.add.at(folded, k % size, terms)
@@ -343,7 +348,8 @@ def density(
     if coarse is not None:
         ck = np.arange(0, min(k0, 4 * k_first))
         w = ck * dk
-        diff = (lin.cf(w) - coarse.cf(w)) * np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
+        diff = lin.cf_lattice(0, ck.size, dk) - coarse.cf_lattice(0, ck.size, dk)
+        diff *= np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
         diff *= np.where(ck == 0, 1.0, 2.0)
         folded_diff = np.zeros(size, dtype=np.complex128)
         np.add.at(folded_diff, ck % size, diff)
@@ -588,6 +594,15 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
     return Envelope(radius, float(min(max(prob, 0.0), 1.0)), error=change)
 
 
+#: the frequency series' tolerance (fraction of the peak) at a fixed configuration
+RTOL_FIXED = 1e-7
+#: ... and over a random configuration, where the configuration rule's own error, reported beside it
+#: (``configuration``, ``configuration_cdf``), is far larger: 1e-7 there costs ten times the
+#: frequencies (the discrete mixture of sharp conditional densities decays slowly) and changes
+#: the cdf by less than 1e-6
+RTOL_MIXTURE = 1e-5
+
+
 def propagate_exact(
     jac: FloatArray,
     model: ErrorModel,
@@ -598,12 +613,15 @@ def propagate_exact(
     envelope: float | None = None,
     coarse_nodes: ConfigurationNodes | None = None,
     coarse_jac: FloatArray | None = None,
-    rtol: float = 1e-7,
+    rtol: float | None = None,
     spans: dict[str, tuple[float, float] | str] | None = None,
 ) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
     """All requested components (and the envelope) from the error Jacobian at the nodes, (M, 6, 5n);
-    ``spans`` optionally fixes the grid of some components (SI units)."""
+    ``spans`` optionally fixes the grid of some components (SI units); ``rtol`` is the frequency
+    series' tolerance (default :data:`RTOL_FIXED` at one node, :data:`RTOL_MIXTURE` over several)."""
     t0 = time.perf_counter()
+    if rtol is None:
+        rtol = RTOL_FIXED if nodes.size == 1 else RTOL_MIXTURE
     out = {}
     for name in components:
         row = COMPONENTS.index(name)
