@@ -7,9 +7,10 @@
    baseline is Monte Carlo of the same first-order model with 1e7 samples (its histogram error).
 2. The envelope probability P(|dP| <= 0.5 mm) for the same study, against Monte Carlo.
 3. Random configuration: the thesis' 3-DOF arm over its whole workspace with the chapter 6 gravity
-   regions (examples/thesis3dof_gravity.toml), dX, dY, dZ; KS against a converged reference
-   (order 24); the Monte Carlo sample count that KS needs is (0.87 / KS)^2 (the median KS distance of
-   n samples), timed at the measured first-order Monte Carlo rate.
+   regions (examples/thesis3dof_gravity.toml), dX, dY, dZ with the default rule; KS against a
+   reference of order 48, whose own accuracy is its change from order 32; the Monte Carlo sample
+   count that KS needs is (0.87 / KS)^2 (the median KS distance of n samples), timed at the measured
+   first-order Monte Carlo rate.
 4. Random configuration, PUMA 560, all 30 parameters, whole workspace (joint limits), six components.
 5. Nonlinear Monte Carlo throughput (samples per second).
 """
@@ -68,7 +69,8 @@ def main() -> None:
     print("\n1. PUMA 560, fixed configuration, 30 parameters, density of dX on 401 points")
     print(f"   exact: {t_density * 1e3:.2f} ms, max error {err:.1e} of the peak (against rtol 1e-11)")
     print(f"   Monte Carlo (first-order, {n_mc:.0e} samples): {t_mc:.2f} s, error {mc_err:.1e} of the peak")
-    print(f"   ratio: {t_mc / t_density:.0f}x faster at {mc_err / max(err, 1e-16):.0f}x smaller error")
+    smaller = "an error below 1e-16" if err == 0 else f"{mc_err / err:.0f}x smaller error"
+    print(f"   ratio: {t_mc / t_density:.0f}x faster, at {smaller}")
 
     # 2. envelope
     from robacc.propagation.exact import envelope_probability
@@ -85,26 +87,33 @@ def main() -> None:
     print(f"   exact: {env.probability:.7f} (series change {env.error:.1e}) in {t_env * 1e3:.1f} ms")
     print(f"   Monte Carlo ({n_mc:.0e}): {mce.probability:.6f} +- {mce.standard_error:.1e}")
 
-    # 3. thesis 3-DOF, random configuration, gravity regions
+    # 3. thesis 3-DOF, random configuration, gravity regions: the default rule against a reference of
+    # order 48 (graded breakpoints too), whose own accuracy is its change from order 32
     arm = load_study(ROOT / "examples" / "thesis3dof_gravity.toml")
-    reference = propagate(arm, twin=False, order=24)
-    for order in (6, 8, 12):
+    xyz = ("dX", "dY", "dZ")
+    reference = propagate(arm, twin=False, order=48)
+    ref_change = max(ks(propagate(arm, twin=False, order=32)[c], reference[c]) for c in xyz)
+    r = propagate(arm, twin=False)
+    t_default = best_time(lambda: propagate(arm, twin=False), repeat=3)
+    worst = max(ks(r[c], reference[c]) for c in xyz)
+    print(f"\n3. thesis 3-DOF, whole workspace, gravity regions (reference: order 48, {reference.info['nodes']} nodes; "
+          f"it moved {ref_change:.1e} from order 32)")
+    print(f"   default rule ({r.info['nodes']} nodes per component at most): dX, dY, dZ in {t_default:.2f} s, "
+          f"worst KS against the reference {worst:.1e}")
+    for order in (8, 12, 16):
         t0 = time.perf_counter()
-        r = propagate(arm, twin=False, order=order)
+        r_o = propagate(arm, twin=False, order=order)
         t = time.perf_counter() - t0
-        worst = max(ks(r[c], reference[c]) for c in ("dX", "dY", "dZ"))
-        print(
-            f"\n3. thesis 3-DOF, whole workspace, gravity regions, order {order} ({r.info['nodes']} nodes):"
-        )
-        print(f"   dX, dY, dZ in {t:.2f} s, worst KS against order 24: {worst:.1e}")
+        print(f"   order {order}: {t:.2f} s, worst KS {max(ks(r_o[c], reference[c]) for c in xyz):.1e}")
     n_lin = 2 * 10**6
+    propagate(arm, "montecarlo", samples=65_536, linear=True, components=xyz)
     t0 = time.perf_counter()
-    propagate(arm, "montecarlo", samples=n_lin, linear=True, components=("dX", "dY", "dZ"))
+    propagate(arm, "montecarlo", samples=n_lin, linear=True, components=xyz)
     rate = n_lin / (time.perf_counter() - t0)
-    need = (0.87 / worst) ** 2
-    print(
-        f"   first-order Monte Carlo: {rate:.3g} samples/s; KS {worst:.1e} needs ~{need:.2g} samples = {need / rate:.1f} s"
-    )
+    bound = worst + ref_change  # what the default rule is certainly within
+    need = (0.87 / bound) ** 2  # the median KS distance of n samples is 0.87 / sqrt(n)
+    print(f"   first-order Monte Carlo: {rate:.3g} samples/s; KS {bound:.1e} (the default's, plus the reference's "
+          f"own change) needs ~{need:.2g} samples = {need / rate:.1f} s: {need / rate / t_default:.0f}x the default rule")
 
     # 4. PUMA, random configuration over the joint limits, all 30 parameters
     # (the six components, as the target asks; the envelope over the workspace separately)
@@ -124,14 +133,16 @@ def main() -> None:
     print(f"   with the envelope P(|dP| <= 0.5 mm) too (dX only beside it): {t:.2f} s, "
           f"{r.envelope.probability:.5f} +- {r.envelope.standard_error:.1g}")
 
-    # 5. nonlinear Monte Carlo throughput
-    n_non = 10**6 if args.quick else 4 * 10**6
+    # 5. nonlinear Monte Carlo throughput (the median of three runs: this 2-core machine is noisy)
+    n_non = 2 * 10**6 if args.quick else 4 * 10**6
     propagate(puma, "montecarlo", samples=65_536)
-    t0 = time.perf_counter()
-    propagate(puma, "montecarlo", samples=n_non)
-    print(
-        f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters: {n_non / (time.perf_counter() - t0):.3g} samples/s"
-    )
+    rates = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        propagate(puma, "montecarlo", samples=n_non)
+        rates.append(n_non / (time.perf_counter() - t0))
+    print(f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
+          f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})")
 
 
 if __name__ == "__main__":

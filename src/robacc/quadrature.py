@@ -170,6 +170,28 @@ def _vertex_breakpoints(
     return np.unique(x[inside, 0])
 
 
+def _last_joint_cuts(
+    j: int, lo: FloatArray, hi: FloatArray, conditions: list[tuple[tuple[int, ...], tuple[float, ...]]],
+    q: FloatArray,
+) -> FloatArray:
+    """:func:`_vertex_breakpoints` for the innermost joint j, for every partial node q (P, n) at once:
+    where each condition's wrapped sum crosses one of its values (or -pi), q_j = v + 2 pi m - c_p,
+    c_p the other joints' part of the sum at node p, inside [lo_j, hi_j]. Shape (P, C), rows padded
+    with hi_j."""
+    found = [np.full((q.shape[0], 1), hi[j])]
+    for joints, values in conditions:
+        if j not in joints:
+            continue
+        c = q[:, [k for k in joints if k != j]].sum(axis=1)  # (P,)
+        v = np.array([*values, -math.pi])
+        m = np.arange(math.floor((lo[j] + c.min() - v.max()) / (2 * math.pi)) - 1,
+                      math.ceil((hi[j] + c.max() - v.min()) / (2 * math.pi)) + 2)  # fmt: skip
+        b = (v[:, None] + 2 * math.pi * m[None, :]).ravel()[None, :] - c[:, None]  # (P, V M)
+        inside = (b >= lo[j] - 1e-12) & (b <= hi[j] + 1e-12)
+        found.append(np.where(inside, b, hi[j])[:, inside.any(axis=0)])
+    return np.concatenate(found, axis=1)
+
+
 def gauss_nodes(
     ws: Workspace, boundaries: Sequence[Boundary] = (), *, order: int | Sequence[int] = 10
 ) -> ConfigurationNodes:
@@ -191,34 +213,57 @@ def gauss_nodes(
     w = np.ones(1)
     for level, j in enumerate(free):
         rest = free[level:]
-        qs, ws_ = [], []
-        for p in range(q.shape[0]):  # each partial node (outer joints fixed) has its own breakpoints
-            cuts = _vertex_breakpoints(rest, lo, hi, conditions, q[p])
-            cuts = np.clip(cuts, lo[j], hi[j])
-            cuts = np.unique(np.concatenate([[lo[j], hi[j]], cuts]))
-            a, b = cuts[:-1], cuts[1:]
-            mid = 0.5 * (a + b)
-            keep = (b - a) > 1e-14
-            for r in ws.restrictions:
-                if max(r.joints) == j:
-                    c = float(sum(q[p, k] for k in r.joints if k != j))
-                    s_ = wrap_angle(c + mid)
-                    keep &= (s_ >= r.lo) & (s_ < r.hi)
-            for a_i, b_i in zip(a[keep], b[keep], strict=True):
-                count = max(3, math.ceil(orders[j] * (b_i - a_i) / math.pi))
-                x, wt = _legendre(count)
-                half = 0.5 * (b_i - a_i)
-                block = np.repeat(q[p : p + 1], x.size, axis=0)
-                block[:, j] = 0.5 * (a_i + b_i) + half * x
-                qs.append(block)
-                ws_.append(w[p] * half * wt)
-        if not qs:
+        # each partial node (outer joints fixed) has its own breakpoints; rows padded with hi_j
+        if len(rest) == 1:
+            cuts = _last_joint_cuts(j, lo, hi, conditions, q)
+        else:
+            # the vertices depend on a partial node only through the outer part of each condition
+            # that also involves the remaining joints: nodes that agree there share them
+            mixed = [[k for k in joints if k not in rest] for joints, _ in conditions
+                     if any(k in rest for k in joints) and any(k not in rest for k in joints)]  # fmt: skip
+            keys = np.stack([q[:, ks].sum(axis=1) for ks in mixed], axis=1) if mixed else np.zeros((q.shape[0], 0))
+            memo: dict[bytes, FloatArray] = {}
+            rows = []
+            for p in range(q.shape[0]):
+                key = keys[p].tobytes()
+                if key not in memo:
+                    memo[key] = _vertex_breakpoints(rest, lo, hi, conditions, q[p])
+                rows.append(memo[key])
+            cuts = np.full((q.shape[0], max(row.size for row in rows)), hi[j])
+            for p, row in enumerate(rows):
+                cuts[p, : row.size] = row
+        edges = np.full((q.shape[0], 1), lo[j]), np.full((q.shape[0], 1), hi[j])
+        cuts = np.sort(np.clip(np.concatenate([edges[0], edges[1], cuts], axis=1), lo[j], hi[j]), axis=1)
+        a, b = cuts[:, :-1], cuts[:, 1:]
+        keep = (b - a) > 1e-14  # repeated cuts (and the padding) make empty pieces
+        for r in ws.restrictions:
+            if max(r.joints) == j:
+                c = q[:, [k for k in r.joints if k != j]].sum(axis=1)
+                s_ = wrap_angle(c[:, None] + 0.5 * (a + b))
+                keep &= (s_ >= r.lo) & (s_ < r.hi)
+        parent, piece = np.nonzero(keep)  # node by node, each node's pieces in order
+        if not parent.size:
             from robacc.exceptions import InputError
 
             raise InputError(
                 "the restrictions leave no configurations in the ranges", key="configuration.restrict"
             )
-        q, w = np.concatenate(qs), np.concatenate(ws_)
+        pa, pb = a[parent, piece], b[parent, piece]
+        want = np.maximum(3, np.ceil(orders[j] * (pb - pa) / math.pi)).astype(int)
+        counts = np.unique(want)  # a long rule is composite and may have a few more points
+        sizes = np.array([_legendre(int(c))[0].size for c in counts])[np.searchsorted(counts, want)]
+        start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        xj, wj = np.empty(int(sizes.sum())), np.empty(int(sizes.sum()))
+        for count in counts:  # the pieces that share a rule, at once
+            sel = np.flatnonzero(want == count)
+            x, wt = _legendre(int(count))
+            at = start[sel][:, None] + np.arange(x.size)[None, :]
+            half = 0.5 * (pb[sel] - pa[sel])
+            xj[at] = 0.5 * (pa[sel] + pb[sel])[:, None] + half[:, None] * x[None, :]
+            wj[at] = (w[parent[sel]] * half)[:, None] * wt[None, :]
+        q = np.repeat(q[parent], sizes, axis=0)
+        q[:, j] = xj
+        w = wj
     per = str(orders[free[0]]) if len({orders[j] for j in free}) == 1 else "(" + ", ".join(str(orders[j]) for j in free) + ")"
     return ConfigurationNodes(q, w / w.sum(), f"gauss-legendre, {per} points per pi rad, exact breakpoints")
 

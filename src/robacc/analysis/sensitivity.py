@@ -23,7 +23,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.kinematics import COMPONENTS
-from robacc.quadrature import Boundary, configuration_nodes
 from robacc.study import Output, Study
 from robacc.units import Units
 
@@ -64,19 +63,18 @@ def sensitivity(
 ) -> Sensitivity:
     """Variance shares (closed form over the configuration rule) and, with ``tails``, the quantile
     change of removing each error (exact propagation once per parameter and component)."""
+    from robacc.propagation import configuration_rules
+
     comps = components or study.output.components
     model = study.errors
     active = model.active
-    ws = study.workspace
-    nodes = configuration_nodes(ws, [Boundary(j, v) for j, v in model.boundaries()], order=order)
-    jac = study.robot.error_jacobian(nodes.q)  # (M, 6, 5n)
-    mu = model.means(nodes.q)[:, active]  # (M, K)
-    var = model.variances(nodes.q)[:, active]
-    w = nodes.weights
     variance: dict[str, float] = {}
     share: dict[str, FloatArray] = {}
     conf: dict[str, float] = {}
-    for c in comps:
+    for c, nodes, jac in configuration_rules(study, comps, order=order):  # the rules propagate uses
+        mu = model.means(nodes.q)[:, active]  # (M, K)
+        var = model.variances(nodes.q)[:, active]
+        w = nodes.weights
         row = jac[:, COMPONENTS.index(c), :][:, active]  # (M, K)
         part = w @ (row**2 * var)  # E_q[J^2 var], (K,)
         cond_mean = (row * mu).sum(axis=1)

@@ -9,7 +9,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,7 @@ from robacc.propagation.montecarlo import CHUNK_BLOCKS, propagate_montecarlo
 from robacc.propagation.result import ComponentResult, Envelope, Result
 from robacc.quadrature import NODE_BUDGET, Boundary, ConfigurationNodes, configuration_nodes, sweep_orders
 from robacc.study import Study
+from robacc.workspace import wrap_angle
 
 __all__ = ["METHODS", "ComponentResult", "Envelope", "Result", "propagate"]
 
@@ -158,6 +159,17 @@ def propagate(
     return result
 
 
+def configuration_rules(
+    study: Study, components: tuple[str, ...], *, points: int = 401, order: int | None = None,
+    qmc_points: int | None = None, seed: int = 0,
+) -> list[tuple[str, ConfigurationNodes, Any]]:
+    """(component, configuration nodes, error Jacobian at them (M, 6, 5n)) for every component: the
+    rules :func:`propagate` uses (see :func:`_node_groups`), for analyses that must agree with it."""
+    groups = _node_groups(replace(study, output=replace(study.output, envelope=None)), components, points,
+                          order, qmc_points, seed)  # fmt: skip
+    return [(c, g.nodes, g.jac) for g in groups for c in g.components]
+
+
 @dataclass
 class _Group:
     """Components (and perhaps the envelope) that share one configuration rule and its Jacobians."""
@@ -178,49 +190,138 @@ def _node_groups(
     qmc_points: int | None,
     seed: int,
 ) -> list[_Group]:
-    """The configuration rules: one for everything at a fixed configuration, with a given ``order``,
-    or with Sobol points (more than three free joints); otherwise one per component, each with the
-    per-joint orders its own :func:`feature_sweep` asks for (a component that does not move with a
-    joint needs few nodes along it), and one for the envelope over dX, dY, dZ together."""
+    """The configuration rules: one for everything at a fixed configuration or with Sobol points
+    (more than three free joints); otherwise one per component, each with the per-joint orders its
+    own :func:`feature_sweep` asks for (or ``order`` for every joint the component depends on; one
+    that does not move it needs few nodes) and its own breakpoints graded toward the planes where
+    its spread vanishes (:func:`degenerate_planes`), and one for the envelope over dX, dY, dZ
+    together. Components whose rules agree share them."""
     ws, robot = study.workspace, study.robot
     boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
     envelope = study.output.envelope is not None
 
-    def group(members: tuple[str, ...], env: bool, orders: int | list[int] | None) -> _Group:
-        nodes = configuration_nodes(ws, boundaries, order=orders, points=qmc_points, seed=seed)
-        for _ in range(4):  # breakpoints multiply the pieces: keep the chosen rule within its budget
-            if not isinstance(orders, list) or nodes.size <= NODE_BUDGET or max(orders) <= 3:
+    def group(members: tuple[str, ...], env: bool, orders: int | list[int] | None,
+              planes: list[Boundary] | None = None) -> _Group:  # fmt: skip
+        graded = boundaries + (planes or [])
+        nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
+        for _ in range(4):  # breakpoints multiply the pieces: keep a chosen rule within its budget
+            if order is not None or not isinstance(orders, list) or nodes.size <= NODE_BUDGET or max(orders) <= 3:
                 break
             shrink = (NODE_BUDGET / nodes.size) ** (1 / _free(ws))
             orders = [max(3, int(o * shrink)) if o > 1 else o for o in orders]
-            nodes = configuration_nodes(ws, boundaries, order=orders, points=qmc_points, seed=seed)
+            nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
         jac = robot.error_jacobian(nodes.q)
         coarse = coarse_jac = None
         if not ws.is_fixed and nodes.size > 1:
             half = [max(2, o // 2) for o in orders] if isinstance(orders, list) else max(2, (orders or 12) // 2)
-            coarse = configuration_nodes(ws, boundaries, order=half, points=(qmc_points or 2**13) // 4,
+            coarse = configuration_nodes(ws, graded, order=half, points=(qmc_points or 2**13) // 4,
                                          seed=seed + 1)  # fmt: skip
             coarse_jac = robot.error_jacobian(coarse.q)
         return _Group(members, env, nodes, jac, coarse, coarse_jac)
 
-    if ws.is_fixed or order is not None or _free(ws) > 3:
+    if ws.is_fixed or _free(ws) > 3:
         return [group(comps, envelope, order)]
     assert ws.ranges is not None
     position = ("dX", "dY", "dZ")
     needed = tuple(dict.fromkeys(comps + (position if envelope else ())))
     sweeps = dict(zip(needed, feature_sweep(study, needed, points, np.random.default_rng(seed)), strict=True))
-    by_orders: dict[tuple[int, ...], list[str]] = {}
+    # a joint that neither moves a component's coefficients nor switches an error's region is
+    # integrated out exactly by the smallest rule
+    switching = {j for joints, _ in study.errors.boundaries() for j in joints}
+    moving = ws.ranges[:, 1] > ws.ranges[:, 0]
+
+    def orders_for(sweep: Any) -> list[int]:
+        assert ws.ranges is not None
+        if order is None:
+            return sweep_orders(sweep, ws.ranges, _free(ws))
+        return [int(order) if moving[j] and (sweep[j] > 0 or j in switching) else 1 for j in range(ws.n)]
+
+    by_rule: dict[tuple[Any, ...], list[str]] = {}
+    planes_of: dict[tuple[Any, ...], list[Boundary]] = {}
     for c in comps:
-        by_orders.setdefault(tuple(sweep_orders(sweeps[c], ws.ranges, _free(ws))), []).append(c)
-    groups = [group(tuple(members), False, list(o)) for o, members in by_orders.items()]
+        planes = degenerate_planes(study, (c,), np.random.default_rng(seed))
+        key = (tuple(orders_for(sweeps[c])), tuple((b.joints, b.values) for b in planes))
+        by_rule.setdefault(key, []).append(c)
+        planes_of[key] = planes
+    groups = [group(tuple(members), False, list(key[0]), planes_of[key]) for key, members in by_rule.items()]
     if envelope:
         sweep = np.max([sweeps[c] for c in position], axis=0)
-        groups.append(group((), True, sweep_orders(sweep, ws.ranges, _free(ws))))
+        groups.append(group((), True, orders_for(sweep), degenerate_planes(study, position, np.random.default_rng(seed))))
     return groups
 
 
 def _free(ws: Any) -> int:
     return int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
+
+
+#: geometric grading toward a hyperplane q_j = c where a component's conditional spread vanishes:
+#: breakpoints at c -+ (half the joint's range) * GRADING_RATIO^k, k = 1 .. GRADING_LEVELS
+GRADING_LEVELS = 3
+GRADING_RATIO = 0.25
+
+
+def degenerate_planes(study: Study, components: tuple[str, ...], rng: np.random.Generator) -> list[Boundary]:
+    """Breakpoints graded toward the axis-aligned hyperplanes q_j = c on which a component's
+    conditional spread vanishes (every error coefficient J_ck(q) zero: the thesis 1-DOF arm's dY at
+    q = 0, the 3-DOF arm's dZ with link 2 vertical and link 3 along it, ...).
+
+    Near such configurations the conditional densities shrink to a point, the mixture's density
+    has a cusp at the component's mean, and a Gauss rule converges only algebraically there (its
+    error ~ order^-1.3 for the 3-DOF arm's dZ). Pieces shrinking geometrically toward the
+    plane restore fast convergence (hp-quadrature): order 16 with three levels beats order 96
+    without.
+
+    The degenerate configurations are found by Gauss-Newton on J_c(q) = 0 (columns scaled by each
+    error's largest std), batched from the 16 sampled configurations of smallest spread; a joint
+    value c shared (to 1e-6 rad) by two or more of them that differ in another joint is a plane
+    (an isolated degenerate configuration is left to the rule). Returns Boundary objects for
+    :func:`robacc.quadrature.gauss_nodes` (which treats them as breakpoints)."""
+    model, ws = study.errors, study.workspace
+    active = model.active
+    assert ws.ranges is not None
+    lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
+    free = np.flatnonzero(hi > lo)
+    if not active or not free.size:
+        return []
+    scale = np.array([max(d.std() for d in model.choices(k)) for k in active])
+    cuts: dict[int, set[float]] = {}
+    for name in components:
+        row = COMPONENTS.index(name)
+
+        def residual(q: Any, row: int = row) -> Any:
+            return study.robot.error_jacobian(q)[:, row][:, active] * scale  # (S, K)
+
+        q = ws.sample(rng, 2048)
+        size = np.linalg.norm(residual(q), axis=1)
+        top = float(size.max())
+        if top == 0:
+            continue
+        q = q[np.argsort(size)[:32]].copy()
+        h = 1e-6
+        for _ in range(25):
+            f = residual(q)
+            steps = np.zeros((free.size, q.shape[1]))
+            steps[np.arange(free.size), free] = h
+            grad = np.stack([(residual(q + d) - residual(q - d)) / (2 * h) for d in steps], axis=-1)  # (S, K, F)
+            move = -np.einsum("sfk,sk->sf", np.linalg.pinv(grad), f)
+            q[:, free] = np.clip(q[:, free] + move, lo[free], hi[free])
+        found = q[np.linalg.norm(residual(q), axis=1) < 1e-9 * top]
+        for j in free:
+            if not study.robot.revolute[j]:
+                continue  # breakpoints are angles (wrapped sums); a prismatic joint keeps its rule
+            v = np.sort(found[:, j])
+            for c in v[1:][np.diff(v) < 1e-6]:
+                on = found[np.abs(found[:, j] - c) < 1e-6]
+                others = [i for i in free if i != j]
+                if others and np.ptp(on[:, others], axis=0).max() < 1e-3:
+                    continue  # an isolated configuration, not a plane: grading every joint toward it
+                    # would multiply the tensor rule for a set of measure zero in each direction
+                half = 0.5 * (hi[j] - lo[j])
+                for k in range(1, GRADING_LEVELS + 1):
+                    for x in (c - half * GRADING_RATIO**k, c + half * GRADING_RATIO**k):
+                        if lo[j] < x < hi[j]:
+                            cuts.setdefault(int(j), set()).add(round(float(x), 9))
+    return [Boundary((j,), tuple(sorted(wrap_angle(np.array(sorted(v))).tolist()))) for j, v in sorted(cuts.items())]
 
 
 def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: np.random.Generator) -> Any:
