@@ -44,7 +44,8 @@ def cluster():
 
 def test_monte_carlo_does_not_depend_on_the_chunk_size():
     s = load_study(GRAVITY)
-    runs = [propagate(s, "montecarlo", samples=300_000, seed=11, chunk_blocks=k) for k in (1, 2, 16)]
+    # None: every block in one chunk (the in-process default without a store)
+    runs = [propagate(s, "montecarlo", samples=300_000, seed=11, chunk_blocks=k) for k in (None, 1, 2, 16)]
     assert runs[0].info["samples"] == 300_000
     for r in runs[1:]:
         assert _mc_numbers(r) == _mc_numbers(runs[0])

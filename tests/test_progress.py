@@ -20,8 +20,12 @@ def test_monte_carlo_reports_every_sample() -> None:
               chunk_blocks=1)  # fmt: skip
     assert seen == [65_536, 65_536, 150_000 - 2 * 65_536]  # one call per chunk, here one block of 65,536
     seen.clear()
-    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append)
+    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append,
+              chunk_blocks=16)  # fmt: skip
     assert seen == [150_000]  # one chunk of 16 blocks
+    seen.clear()
+    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append)
+    assert seen == [65_536, 65_536, 150_000 - 2 * 65_536]  # in process, one chunk: a call per block
 
 
 def test_exact_reports_every_component() -> None:

@@ -382,3 +382,46 @@ def test_lattice_cf_equals_the_direct_sum() -> None:
                                                      for k, d in enumerate(dists)]) for i in range(m)) for wf in w])  # fmt: skip
     np.testing.assert_allclose(lin.cf_lattice(k0, count, dk), direct, rtol=0, atol=1e-7)
     np.testing.assert_allclose(lin.cf_lattice(k0, count, dk), lin.cf(w), rtol=0, atol=1e-12)
+
+
+def test_degenerate_planes_of_the_thesis_arm() -> None:
+    # dZ = z2(q) e2 + z3(q) e3 with z2 = l2 cos q2 + l3 cos(q2 + q3), z3 = l3 cos(q2 + q3): both vanish
+    # at q2 = +-90 deg, q3 = 0 for any q1, so dZ is graded toward q2 = +-90 and q3 = 0 and not along q1;
+    # dY vanishes on q1 = 0 with the arm's reach zero. Checked against the Jacobian itself.
+    from robacc.propagation import GRADING_RATIO, degenerate_planes
+
+    study = load_study(EXAMPLES / "thesis3dof_gravity.toml")
+    active = study.errors.active
+    planes = {b.joints: np.degrees(b.values) for b in degenerate_planes(study, ("dZ",), np.random.default_rng(0))}
+    assert set(planes) == {(1,), (2,)}
+    first = 90 * GRADING_RATIO  # the coarsest level: half the range (90 deg) times the ratio
+    assert np.any(np.isclose(planes[(1,)], 90 - first)) and np.any(np.isclose(planes[(1,)], -90 + first))
+    assert np.any(np.isclose(planes[(2,)], first)) and np.any(np.isclose(planes[(2,)], -first))
+    q = np.radians([[q1, s * 90.0, 0.0] for q1 in (-60.0, 10.0, 75.0) for s in (1, -1)])
+    assert np.abs(study.robot.error_jacobian(q)[:, 2][:, active]).max() < 1e-12
+    dy = {b.joints: np.degrees(b.values) for b in degenerate_planes(study, ("dY",), np.random.default_rng(0))}
+    assert (0,) in dy and np.any(np.isclose(dy[(0,)], first)) and np.any(np.isclose(dy[(0,)], -first))
+
+
+def test_graded_rule_converges_where_the_plain_rule_does_not() -> None:
+    # the thesis 3-DOF arm's dZ: order 16 with the graded breakpoints against order 96 without them
+    # (which is within 3e-5 of order 192); order 16 without them is off by more than 3e-4
+    from robacc.propagation import degenerate_planes
+    from robacc.propagation.exact import propagate_exact
+    from robacc.quadrature import Boundary, configuration_nodes
+
+    study = load_study(EXAMPLES / "thesis3dof_gravity.toml")
+    regions = [Boundary(j, v) for j, v in study.errors.boundaries()]
+    graded = regions + degenerate_planes(study, ("dZ",), np.random.default_rng(0))
+
+    def dz(boundaries: list, order: int):  # type: ignore[no-untyped-def, type-arg]
+        nodes = configuration_nodes(study.workspace, boundaries, order=[1, order, order])
+        return propagate_exact(study.robot.error_jacobian(nodes.q), study.errors, nodes, ("dZ",))[0]["dZ"]
+
+    def ks(a, b) -> float:  # type: ignore[no-untyped-def]
+        g = np.union1d(a.edges, b.edges)
+        return float(np.max(np.abs(a.cdf(g) - b.cdf(g))))
+
+    fine = dz(regions, 96)
+    assert ks(dz(graded, 16), fine) < 1e-4
+    assert ks(dz(regions, 16), fine) > 3e-4

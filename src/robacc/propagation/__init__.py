@@ -19,7 +19,7 @@ from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
-from robacc.propagation.montecarlo import CHUNK_BLOCKS, propagate_montecarlo
+from robacc.propagation.montecarlo import propagate_montecarlo
 from robacc.propagation.result import ComponentResult, Envelope, Result
 from robacc.quadrature import NODE_BUDGET, Boundary, ConfigurationNodes, configuration_nodes, sweep_orders
 from robacc.study import Study
@@ -60,7 +60,8 @@ def propagate(
         the nonlinear kinematics; ``progress(n)`` is called after every chunk of n samples (exact and
         gaussian: after every n components, the twin's included).
     scheduler, store, chunk_blocks
-        Monte Carlo only: run the chunks (``chunk_blocks`` blocks of 65536 samples each, default 16) on
+        Monte Carlo only: run the chunks (``chunk_blocks`` blocks of 65536 samples each, default 16;
+        without any of the three, every block is one chunk in this process) on
         Dask (``"local"``, a scheduler address, or a ``distributed.Client``), and keep each finished
         chunk in a :class:`robacc.jobs.ChunkStore` for ``--resume``; see :mod:`robacc.jobs`. The
         numbers do not depend on any of the three.
@@ -104,7 +105,7 @@ def propagate(
         res, env, info = propagate_montecarlo(
             robot, ws, study.errors, comps, samples=samples, seed=seed, linear=linear,
             points=points, envelope=study.output.envelope, progress=progress, scheduler=scheduler, store=store,
-            chunk_blocks=chunk_blocks or CHUNK_BLOCKS,
+            chunk_blocks=chunk_blocks,
         )  # fmt: skip
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
 

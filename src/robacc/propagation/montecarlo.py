@@ -14,7 +14,7 @@ of what ``--resume`` keeps (:mod:`robacc.jobs`). Each block's power sums are kep
 :func:`math.fsum` at the end, and histogram counts are integers, so the numbers depend on the seed
 and the sample count only: not on the chunk size, the scheduler or the number of workers. Memory
 stays bounded: a few numbers per block, and per component a fine histogram (:data:`BINS` bins over a
-range fixed by the first block, with under- and overflow).
+range fixed by a pilot sample of its own, with under- and overflow).
 """
 
 from __future__ import annotations
@@ -229,11 +229,21 @@ def error_blocks(
         yield y_b[:size], q_b[:size]
 
 
+#: draws that fix the histograms' range before the blocks run (:func:`pilot`)
+PILOT = 8192
+#: the pilot's spawn key, beyond any block's
+PILOT_KEY = 1 << 62
+
+
 def pilot(
     robot: SerialArm, ws: Workspace, model: ErrorModel, rows: list[int], samples: int, seed: int, linear: bool
 ) -> FloatArray:
-    """Centre, lo and hi of each component's histogram (C, 3), from block 0: mean -+ 12 std."""
-    y, _ = next(error_blocks(robot, ws, model, samples, seed, linear, range(1)))
+    """Centre, lo and hi of each component's histogram (C, 3): mean -+ 12 std of :data:`PILOT`
+    draws of a stream of their own (spawn key :data:`PILOT_KEY` of the seed; the blocks use keys
+    0, 1, ...), so that the range depends on the seed only."""
+    rng = np.random.Generator(np.random.SFC64(np.random.SeedSequence(seed, spawn_key=(PILOT_KEY,))))
+    q, e = sample_block(ws, model, rng, PILOT)
+    y = evaluator(robot, ws, linear)(q, e)
     out = np.empty((len(rows), 3))
     for i, r in enumerate(rows):
         m, sd = float(y[:, r].mean()), float(y[:, r].std())
@@ -260,11 +270,12 @@ class BlockTask:
     stop: int
 
 
-def tally_blocks(task: BlockTask) -> dict[str, np.ndarray]:
+def tally_blocks(task: BlockTask, on_block: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
     """The chunk's per-block tallies: power sums ``sums`` (B, C, 4), ``vmin``/``vmax`` (B, C), samples
     ``size`` (B,) and inside-envelope counts ``inside`` (B,), and its histogram ``counts`` (C, BINS + 2).
     Everything a block adds is kept apart from the other blocks (or is an integer), so totals do not
-    depend on how blocks are grouped into chunks or which worker ran them."""
+    depend on how blocks are grouped into chunks or which worker ran them. ``on_block(n)`` is called
+    after each block of n samples."""
     nb, nc = task.stop - task.start, len(task.rows)
     sums = np.zeros((nb, nc, 4))
     vmin, vmax = np.full((nb, nc), math.inf), np.full((nb, nc), -math.inf)
@@ -280,6 +291,8 @@ def tally_blocks(task: BlockTask) -> dict[str, np.ndarray]:
         size[b] = y.shape[0]
         if task.envelope is not None:
             inside[b] = int(np.count_nonzero(np.einsum("ij,ij->i", y[:, :3], y[:, :3]) <= task.envelope**2))
+        if on_block is not None:
+            on_block(y.shape[0])
     return {"start": np.array(task.start), "sums": sums, "vmin": vmin, "vmax": vmax, "size": size,
             "inside": inside, "counts": counts}  # fmt: skip
 
@@ -337,15 +350,17 @@ def propagate_montecarlo(
     points: int = 401,
     envelope: float | None = None,
     progress: Callable[[int], None] | None = None,
-    chunk_blocks: int = CHUNK_BLOCKS,
+    chunk_blocks: int | None = None,
     scheduler: Any = None,
     store: Any = None,
 ) -> tuple[dict[str, ComponentResult], Envelope | None, dict[str, Any]]:
     """Monte Carlo estimates of every requested component (and the envelope probability).
 
-    The blocks are grouped ``chunk_blocks`` to a chunk and the chunks run through
-    :func:`robacc.jobs.run_chunks`: in this process, or on Dask with ``scheduler``; with a
-    :class:`robacc.jobs.ChunkStore` every finished chunk is kept for a resumed run. The numbers depend
+    With a ``scheduler``, a ``store`` or a ``chunk_blocks``, the blocks are grouped ``chunk_blocks``
+    (default :data:`CHUNK_BLOCKS`) to a chunk and the chunks run through :func:`robacc.jobs.run_chunks`:
+    on Dask with ``scheduler``, and with a :class:`robacc.jobs.ChunkStore` every finished chunk is kept
+    for a resumed run; otherwise all blocks run as one chunk in this process (``progress`` after each
+    block). The numbers depend
     on ``seed`` and ``samples`` only: not on ``chunk_blocks``, the scheduler or the workers."""
     from robacc.jobs import run_chunks
 
@@ -353,7 +368,10 @@ def propagate_montecarlo(
     rows = [COMPONENTS.index(c) for c in components]
     nblocks = max(1, math.ceil(samples / BLOCK))
     centre = pilot(robot, ws, model, rows, samples, seed, linear)
-    step = max(1, int(chunk_blocks))
+    # in this process with nothing to keep and no chunk size asked for, one chunk: the two threads
+    # never wait at a chunk's end
+    local = store is None and scheduler is None and chunk_blocks is None
+    step = nblocks if local else max(1, int(chunk_blocks or CHUNK_BLOCKS))
     tasks = [BlockTask(robot, ws, model, tuple(rows), samples, seed, linear, envelope, centre, b, min(b + step, nblocks))
              for b in range(0, nblocks, step)]  # fmt: skip
     tally = Tally(centre)
@@ -363,8 +381,11 @@ def propagate_montecarlo(
             t = tasks[i]
             progress(min(t.stop * BLOCK, samples) - t.start * BLOCK)
 
-    run_chunks(tally_blocks, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
-               progress=report)  # fmt: skip
+    if local:
+        tally.add(tally_blocks(tasks[0], on_block=progress))
+    else:
+        run_chunks(tally_blocks, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
+                   progress=report)  # fmt: skip
     acc = tally.accumulators()
     results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
     done = tally.samples
