@@ -425,3 +425,22 @@ def test_graded_rule_converges_where_the_plain_rule_does_not() -> None:
     fine = dz(regions, 96)
     assert ks(dz(graded, 16), fine) < 1e-4
     assert ks(dz(regions, 16), fine) > 3e-4
+
+
+def test_sampled_envelope_agrees_with_the_parseval_sum() -> None:
+    # over many nodes the envelope samples the first-order model (normal part through its covariance's
+    # square root, the others drawn); on a small mixture both routes run, and agree within 4.5 SE
+    from robacc.propagation.exact import _sampled_envelope, envelope_probability
+
+    rng = np.random.default_rng(9)
+    m = 6
+    dists = [[Normal(0.4e-3)], [Normal(0.2e-3, mean=0.1e-3)], [Uniform(-1e-3, 1e-3), Beta(2, 4, -1e-3, 1e-3)],
+             [Mirrored(Beta(2, 10, -2e-3, 2e-3))]]  # fmt: skip
+    which = np.stack([np.zeros(m, int), np.zeros(m, int), rng.integers(0, 2, m), np.zeros(m, int)], axis=1)
+    w = rng.random(m) + 0.5  # node weights sum to one, as a configuration rule's do
+    lin3 = LinearCombination(w / w.sum(), rng.normal(size=(m, 3, 4)), which, dists)
+    exact = envelope_probability(lin3, 1.5e-3)
+    assert 0.2 < exact.probability < 0.8
+    sampled = _sampled_envelope(lin3, 1.5e-3, atol=1.0)
+    assert exact.error < 1e-6
+    assert abs(sampled.probability - exact.probability) < 4.5 * sampled.standard_error  # type: ignore[operator]

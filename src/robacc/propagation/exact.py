@@ -406,38 +406,45 @@ def _ball_transform(r: float, wn: FloatArray) -> FloatArray:
     return out
 
 
-#: the most cf evaluations (nodes x inputs x 3D frequencies) the envelope's Parseval sum may take;
-#: beyond it (a random configuration with many nodes) the first-order model is sampled instead
-ENVELOPE_WORK = 4e9
+#: the most cf evaluations (nodes x factors x 3D frequencies, a factor being a tabulated input or the
+#: normal part) the envelope's Parseval sum may take, about 2-3 s on two cores; beyond it (a random
+#: configuration with many nodes) the first-order model is sampled instead
+ENVELOPE_WORK = 3e8
+#: draws of the first-order model when the envelope is sampled
+ENVELOPE_DRAWS = 4_000_000
 
 
 def _sampled_envelope(lin3: LinearCombination, radius: float, atol: float, seed: int = 0) -> Envelope:
-    """P(|y| <= radius) by sampling the first-order model itself: nodes by their weights, then every
-    input from the distribution that holds there; reported with its standard error (and a warning
-    when that exceeds ``atol``)."""
+    """P(|y| <= radius) by sampling the first-order model itself: nodes by their weights, the normal
+    inputs' part as the node's mean plus its covariance's square root times three standard normals,
+    and every other input from the distribution that holds there; reported with its standard error
+    (and a warning when that exceeds ``atol``)."""
     rng = np.random.default_rng(seed)
-    n_total = 4_000_000
+    sep, tables = lin3.separated(), lin3.tables()
+    g = sep.gauss
+    cov = np.stack([g[:, [0, 3, 4]], g[:, [3, 1, 5]], g[:, [4, 5, 2]]], axis=1)  # (M, 3, 3)
+    lam, vec = np.linalg.eigh(cov)
+    root = vec * np.sqrt(np.maximum(lam, 0.0))[:, None, :]  # root @ root^T = cov
     hits = 0
     p_nodes = lin3.weights / lin3.weights.sum()
-    for start in range(0, n_total, 500_000):
-        n = min(500_000, n_total - start)
+    for start in range(0, ENVELOPE_DRAWS, 500_000):
+        n = min(500_000, ENVELOPE_DRAWS - start)
         m = rng.choice(p_nodes.size, size=n, p=p_nodes)
-        y = np.zeros((n, 3))
-        for k, choices in enumerate(lin3.dists):
-            which = lin3.which[m, k]
+        y = sep.shift[m] + np.einsum("nij,nj->ni", root[m], rng.standard_normal((n, 3)))
+        for k in range(sep.coef.shape[2]):
+            t_k = sep.table_of[m, k]
             e = np.empty(n)
-            for ci, dist in enumerate(choices):
-                sel = which == ci
-                if sel.any():
-                    e[sel] = dist.sample(rng, int(sel.sum()))
-            y += lin3.coef[m, :, k] * e[:, None]
+            for t in np.unique(t_k):
+                sel = t_k == t
+                e[sel] = tables.dists[t].sample(rng, int(sel.sum())) - tables.mu[t]  # the mean is in shift
+            y += sep.coef[m, :, k] * e[:, None]
         hits += int((np.einsum("ij,ij->i", y, y) <= radius * radius).sum())
-    p = hits / n_total
-    se = math.sqrt(max(p * (1 - p), 1.0 / n_total) / n_total)
+    p = hits / ENVELOPE_DRAWS
+    se = math.sqrt(max(p * (1 - p), 1.0 / ENVELOPE_DRAWS) / ENVELOPE_DRAWS)
     if se > atol:
         warnings.warn(
             f"envelope probability: too many configuration nodes for the 3D series; sampled the first-order "
-            f"model instead ({n_total:,} draws), standard error {se:.2g}",
+            f"model instead ({ENVELOPE_DRAWS:,} draws), standard error {se:.2g}",
             AccuracyWarning,
             stacklevel=3,
         )
