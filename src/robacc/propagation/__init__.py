@@ -66,8 +66,10 @@ def propagate(
         chunk in a :class:`robacc.jobs.ChunkStore` for ``--resume``; see :mod:`robacc.jobs`. The
         numbers do not depend on any of the three.
     order, qmc_points
-        Configuration quadrature for a random configuration: Gauss-Legendre points per smooth piece
-        (up to three free joints), or scrambled Sobol points (more joints).
+        Configuration quadrature for a random configuration: Gauss-Legendre points per pi rad of
+        every joint a component depends on (up to three free joints; each component has its own
+        rule, graded toward where its spread vanishes; default: from the features' sweep), or
+        scrambled Sobol points (more joints).
     twin
         With ``exact``, also compute the Gaussian twin (``result.twin``) for comparison.
     spans
