@@ -444,3 +444,22 @@ def test_sampled_envelope_agrees_with_the_parseval_sum() -> None:
     sampled = _sampled_envelope(lin3, 1.5e-3, atol=1.0)
     assert exact.error < 1e-6
     assert abs(sampled.probability - exact.probability) < 4.5 * sampled.standard_error  # type: ignore[operator]
+
+
+def test_a_joint_a_component_does_not_depend_on_gets_one_node() -> None:
+    # dZ of the thesis 3-DOF arm does not change with q1 (a vertical first axis) and no error switches
+    # with it: its rule has order 0 there (one node), and equals the rule with 16 points per pi in q1
+    from robacc.propagation import degenerate_planes
+    from robacc.propagation.exact import propagate_exact
+    from robacc.quadrature import Boundary, configuration_nodes
+
+    study = load_study(EXAMPLES / "thesis3dof_gravity.toml")
+    r = propagate(study, twin=False, components=("dZ",), order=16)
+    assert r.info["rule"].startswith("gauss-legendre, (0, 16, 16)")
+    bounds = [Boundary(j, v) for j, v in study.errors.boundaries()]
+    bounds += degenerate_planes(study, ("dZ",), np.random.default_rng(0))
+    nodes = configuration_nodes(study.workspace, bounds, order=[16, 16, 16])
+    full = propagate_exact(study.robot.error_jacobian(nodes.q), study.errors, nodes, ("dZ",))[0]["dZ"]
+    g = np.union1d(full.edges, r["dZ"].edges)
+    assert np.max(np.abs(full.cdf(g) - r["dZ"].cdf(g))) < 1e-9
+    assert abs(full.std - r["dZ"].std) < 1e-12 * full.std

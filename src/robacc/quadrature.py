@@ -71,7 +71,7 @@ def configuration_nodes(
 
 
 #: the most configuration nodes :func:`sweep_orders` allows (tensor rule, before breakpoints)
-NODE_BUDGET = 16_000
+NODE_BUDGET = 10_000
 
 
 def sweep_orders(sweep: FloatArray, ranges: FloatArray, free: int, budget: int = NODE_BUDGET) -> list[int]:
@@ -200,7 +200,7 @@ def gauss_nodes(
 
     At each level the breakpoints of q_j are the projections of the arrangement's vertices (see
     :func:`_vertex_breakpoints`), so every piece is smooth; a piece gets max(3, order * width / pi)
-    points.
+    points, or one (its midpoint) for order 0: a joint the integrand does not depend on.
     """
     orders = [int(order)] * ws.n if isinstance(order, (int, np.integer)) else [int(o) for o in order]
     assert ws.ranges is not None
@@ -249,7 +249,8 @@ def gauss_nodes(
                 "the restrictions leave no configurations in the ranges", key="configuration.restrict"
             )
         pa, pb = a[parent, piece], b[parent, piece]
-        want = np.maximum(3, np.ceil(orders[j] * (pb - pa) / math.pi)).astype(int)
+        want = (np.maximum(3, np.ceil(orders[j] * (pb - pa) / math.pi)).astype(int) if orders[j] > 0
+                else np.ones(pa.size, dtype=int))  # order 0: the integrand does not change with q_j  # fmt: skip
         counts = np.unique(want)  # a long rule is composite and may have a few more points
         sizes = np.array([_legendre(int(c))[0].size for c in counts])[np.searchsorted(counts, want)]
         start = np.concatenate([[0], np.cumsum(sizes)[:-1]])

@@ -216,7 +216,8 @@ def _node_groups(
         jac = robot.error_jacobian(nodes.q)
         coarse = coarse_jac = None
         if not ws.is_fixed and nodes.size > 1:
-            half = [max(2, o // 2) for o in orders] if isinstance(orders, list) else max(2, (orders or 12) // 2)
+            half = ([max(2, o // 2) if o else 0 for o in orders] if isinstance(orders, list)
+                    else max(2, (orders or 12) // 2))  # fmt: skip
             coarse = configuration_nodes(ws, graded, order=half, points=(qmc_points or 2**13) // 4,
                                          seed=seed + 1)  # fmt: skip
             coarse_jac = robot.error_jacobian(coarse.q)
@@ -228,16 +229,21 @@ def _node_groups(
     position = ("dX", "dY", "dZ")
     needed = tuple(dict.fromkeys(comps + (position if envelope else ())))
     sweeps = dict(zip(needed, feature_sweep(study, needed, points, np.random.default_rng(seed)), strict=True))
-    # a joint that neither moves a component's coefficients nor switches an error's region is
-    # integrated out exactly by the smallest rule
-    switching = {j for joints, _ in study.errors.boundaries() for j in joints}
+    # a joint that neither moves a component's coefficients, nor switches an error's region, nor
+    # takes part in a restriction is integrated out exactly by one node (order 0)
+    coupled = {j for joints, _ in study.errors.boundaries() for j in joints}
+    coupled |= {j for r in ws.restrictions for j in r.joints}
     moving = ws.ranges[:, 1] > ws.ranges[:, 0]
 
     def orders_for(sweep: Any) -> list[int]:
         assert ws.ranges is not None
+        idle = moving & (sweep < 1e-6) & ~np.isin(np.arange(ws.n), sorted(coupled))
         if order is None:
-            return sweep_orders(sweep, ws.ranges, _free(ws))
-        return [int(order) if moving[j] and (sweep[j] > 0 or j in switching) else 1 for j in range(ws.n)]
+            ranges = np.where(idle[:, None], ws.ranges[:, :1], ws.ranges)  # an idle joint takes no budget
+            orders = sweep_orders(sweep, ranges, _free(ws))
+        else:
+            orders = [int(order) if moving[j] else 1 for j in range(ws.n)]
+        return [0 if idle[j] else o for j, o in enumerate(orders)]
 
     by_rule: dict[tuple[Any, ...], list[str]] = {}
     planes_of: dict[tuple[Any, ...], list[Boundary]] = {}

@@ -319,11 +319,13 @@ def density(
     folded = np.zeros(size, dtype=np.complex128)
     k0, block, last = 0, k_first, math.inf
     converged = False
+    phis = []  # the series' cf values, k = 0 .. k0 - 1, kept for the configuration check below
     while k0 < kmax_all:
         block = max(1, min(block, kmax_all - k0))
         k = np.arange(k0, k0 + block)
         w = k * dk
         phi = wide.cf_lattice(k0, block, dk) if wide is not None else np.zeros(w.shape, dtype=np.complex128)
+        phis.append(phi)
         terms = phi * np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
         terms *= np.where(k == 0, 1.0, 2.0)
         np.add.at(folded, k % size, terms)
@@ -348,7 +350,10 @@ def density(
     if coarse is not None:
         ck = np.arange(0, min(k0, 4 * k_first))
         w = ck * dk
-        diff = lin.cf_lattice(0, ck.size, dk) - coarse.cf_lattice(0, ck.size, dk)
+        fine = np.concatenate(phis)[: ck.size]  # the wide nodes' part, computed above
+        if narrow.any():
+            fine = fine + lin.subset(narrow).cf_lattice(0, ck.size, dk)
+        diff = fine - coarse.cf_lattice(0, ck.size, dk)
         diff *= np.sinc(w * dx / (2 * math.pi)) * np.exp(-1j * w * x0)
         diff *= np.where(ck == 0, 1.0, 2.0)
         folded_diff = np.zeros(size, dtype=np.complex128)
