@@ -143,6 +143,16 @@ def main() -> None:
         rates.append(n_non / (time.perf_counter() - t0))
     print(f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
           f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})")
+    # where a block's time goes, one thread (the run above uses two, each drawing and evaluating)
+    from robacc.propagation.montecarlo import BLOCK, evaluator, sample_block
+
+    evaluate = evaluator(puma.robot, puma.workspace, False)
+    q, e = sample_block(puma.workspace, puma.errors, np.random.default_rng(0), BLOCK)
+    t_draw = best_time(lambda: sample_block(puma.workspace, puma.errors, np.random.Generator(np.random.SFC64(1)), BLOCK),
+                       repeat=5)  # fmt: skip
+    t_eval = best_time(lambda: evaluate(q, e), repeat=5)
+    print(f"   one block of {BLOCK} on one core: drawing the 30 errors {t_draw * 1e3:.1f} ms, the kinematics "
+          f"{t_eval * 1e3:.1f} ms; two cores at best: {2 * BLOCK / (t_draw + t_eval):.3g} samples/s")
 
 
 if __name__ == "__main__":
