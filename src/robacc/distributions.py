@@ -763,7 +763,7 @@ class Mixture(Distribution):
     def _cumulants(self) -> tuple[float, float, float, float]:
         raw = np.zeros(5)
         for w, c in zip(self.weights, self.components, strict=True):
-            raw += w * np.array(raw_moments(c.cumulants()))
+            raw += w * raw_moments(c.cumulants())
         return cumulants_from_raw(raw)
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
@@ -824,16 +824,17 @@ class Mirrored(Distribution):
         return (-k1, k2, -k3, k4)
 
 
-def raw_moments(kappa: tuple[float, float, float, float] | FloatArray) -> tuple[float, ...]:
-    """(1, E X, E X^2, E X^3, E X^4) from the first four cumulants."""
-    k1, k2, k3, k4 = (float(v) for v in kappa)
-    return (
-        1.0,
+def raw_moments(kappa: ArrayLike) -> FloatArray:
+    """(1, E X, E X^2, E X^3, E X^4) from the first four cumulants: kappa (4,) gives (5,), and
+    kappa (4, M), the cumulants of M distributions, gives (5, M)."""
+    k1, k2, k3, k4 = np.asarray(kappa, dtype=np.float64)
+    return np.stack([
+        np.ones_like(k1),
         k1,
         k2 + k1**2,
         k3 + 3 * k2 * k1 + k1**3,
         k4 + 4 * k3 * k1 + 3 * k2**2 + 6 * k2 * k1**2 + k1**4,
-    )
+    ])  # fmt: skip
 
 
 def cumulants_from_raw(raw: ArrayLike) -> tuple[float, float, float, float]:

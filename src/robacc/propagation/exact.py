@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import fft, special
 
-from robacc.distributions import Distribution, cumulants_from_raw
+from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
 from robacc.errors import ErrorModel
 from robacc.kinematics import COMPONENTS
 from robacc.propagation._cf import CFTables, Separated, mixture_cf, mixture_cf3, mixture_cf_lattice, separate
@@ -172,10 +172,7 @@ class LinearCombination:
 
 def mixture_moments(node_kappa: FloatArray, weights: FloatArray) -> tuple[float, float, float, float]:
     """Mean, std, skewness, Pearson kurtosis of the node mixture."""
-    k1, k2, k3, k4 = node_kappa.T  # each (M,); raw moments per node (distributions.raw_moments), then mixed
-    per_node = np.stack([np.ones_like(k1), k1, k2 + k1**2, k3 + 3 * k2 * k1 + k1**3,
-                         k4 + 4 * k3 * k1 + 3 * k2**2 + 6 * k2 * k1**2 + k1**4])  # fmt: skip
-    k1, k2, k3, k4 = cumulants_from_raw(np.einsum("m,rm->r", weights, per_node))
+    k1, k2, k3, k4 = cumulants_from_raw(np.einsum("m,rm->r", weights, raw_moments(node_kappa.T)))
     k2 = max(k2, 0.0)
     sd = math.sqrt(k2)
     if sd == 0:
