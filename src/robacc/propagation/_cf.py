@@ -113,6 +113,11 @@ class Separated:
     shift: NDArray[np.float64]
     gauss: NDArray[np.float64]
 
+    def covariance(self) -> NDArray[np.float64]:
+        """The normal part's covariance as matrices (M, 3, 3), from ``gauss`` (M, 6) (3D only)."""
+        g = self.gauss
+        return np.stack([g[:, [0, 3, 4]], g[:, [3, 1, 5]], g[:, [4, 5, 2]]], axis=1)
+
 
 def separate(coef: NDArray[np.float64], table_of: NDArray[np.intp], tables: CFTables) -> Separated:
     """Split y = sum_k coef_k e_k (coef (M, K), or (M, 3, K) for a 3-vector) into its normal part,

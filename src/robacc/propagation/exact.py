@@ -423,9 +423,7 @@ def _sampled_envelope(lin3: LinearCombination, radius: float, atol: float, seed:
     (and a warning when that exceeds ``atol``)."""
     rng = np.random.default_rng(seed)
     sep, tables = lin3.separated(), lin3.tables()
-    g = sep.gauss
-    cov = np.stack([g[:, [0, 3, 4]], g[:, [3, 1, 5]], g[:, [4, 5, 2]]], axis=1)  # (M, 3, 3)
-    lam, vec = np.linalg.eigh(cov)
+    lam, vec = np.linalg.eigh(sep.covariance())
     root = vec * np.sqrt(np.maximum(lam, 0.0))[:, None, :]  # root @ root^T = cov
     hits = 0
     p_nodes = lin3.weights / lin3.weights.sum()
@@ -566,9 +564,7 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
         return M * factors * points(kmax)
 
     # the normal part's smallest eigenvalue over the nodes
-    g = sep.gauss
-    cov = np.stack([g[:, [0, 3, 4]], g[:, [3, 1, 5]], g[:, [4, 5, 2]]], axis=1)  # (M, 3, 3)
-    lam = float(np.linalg.eigvalsh(cov)[:, 0].min()) if M else 0.0
+    lam = float(np.linalg.eigvalsh(sep.covariance())[:, 0].min()) if M else 0.0
     delta = 0.5 * float(np.linalg.norm(dk))
     if lam > 0:
         reach = 4.0 / math.sqrt(lam)
