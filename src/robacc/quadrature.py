@@ -131,7 +131,8 @@ def _vertex_breakpoints(
     """q_j coordinates (j = rest[0]) of every vertex, inside the box, of the arrangement formed in the
     remaining variables ``rest`` by the box faces and the hyperplanes sum_{S & rest} q = v + 2 pi m - c,
     c the outer joints' part of the sum. These are exactly where the integral over the later joints
-    stops being smooth in q_j."""
+    stops being smooth in q_j. For two or more remaining joints; the innermost one, where the vertices
+    are the crossings themselves, is :func:`_last_joint_cuts`, for all partial nodes at once."""
     dim = len(rest)
     pos = {k: i for i, k in enumerate(rest)}
     rows, rhs = [], []
@@ -158,8 +159,6 @@ def _vertex_breakpoints(
                     rows.append(a)
                     rhs.append(b)
     a_all, b_all = np.array(rows), np.array(rhs)
-    if dim == 1:
-        return np.unique(b_all)
     combos = np.array(list(itertools.combinations(range(len(rows)), dim)))
     mats = a_all[combos]  # (C, dim, dim)
     det = np.linalg.det(mats)
