@@ -245,18 +245,24 @@ def _node_groups(
             orders = [int(order) if moving[j] else 1 for j in range(ws.n)]
         return [0 if idle[j] else o for j, o in enumerate(orders)]
 
+    planes = {c: degenerate_planes(study, (c,), np.random.default_rng(seed)) for c in needed}
     by_rule: dict[tuple[Any, ...], list[str]] = {}
-    planes_of: dict[tuple[Any, ...], list[Boundary]] = {}
     for c in comps:
-        planes = degenerate_planes(study, (c,), np.random.default_rng(seed))
-        key = (tuple(orders_for(sweeps[c])), tuple((b.joints, b.values) for b in planes))
+        key = (tuple(orders_for(sweeps[c])), tuple((b.joints, b.values) for b in planes[c]))
         by_rule.setdefault(key, []).append(c)
-        planes_of[key] = planes
-    groups = [group(tuple(members), False, list(key[0]), planes_of[key]) for key, members in by_rule.items()]
+    groups = [group(tuple(members), False, list(key[0]), planes[members[0]]) for key, members in by_rule.items()]
     if envelope:
         sweep = np.max([sweeps[c] for c in position], axis=0)
-        groups.append(group((), True, orders_for(sweep), degenerate_planes(study, position, np.random.default_rng(seed))))
+        groups.append(group((), True, orders_for(sweep), _union([b for c in position for b in planes[c]])))
     return groups
+
+
+def _union(boundaries: list[Boundary]) -> list[Boundary]:
+    """Single-joint boundaries merged per joint (the envelope's rule: every position component's)."""
+    values: dict[tuple[int, ...], set[float]] = {}
+    for b in boundaries:
+        values.setdefault(b.joints, set()).update(b.values)
+    return [Boundary(j, tuple(sorted(v))) for j, v in sorted(values.items())]
 
 
 def _free(ws: Any) -> int:
@@ -281,7 +287,7 @@ def degenerate_planes(study: Study, components: tuple[str, ...], rng: np.random.
     without.
 
     The degenerate configurations are found by Gauss-Newton on J_c(q) = 0 (columns scaled by each
-    error's largest std), batched from the 16 sampled configurations of smallest spread; a joint
+    error's largest std), batched from the 32 sampled configurations of smallest spread; a joint
     value c shared (to 1e-6 rad) by two or more of them that differ in another joint is a plane
     (an isolated degenerate configuration is left to the rule). Returns Boundary objects for
     :func:`robacc.quadrature.gauss_nodes` (which treats them as breakpoints)."""
@@ -319,7 +325,8 @@ def degenerate_planes(study: Study, components: tuple[str, ...], rng: np.random.
             if not study.robot.revolute[j]:
                 continue  # breakpoints are angles (wrapped sums); a prismatic joint keeps its rule
             v = np.sort(found[:, j])
-            for c in v[1:][np.diff(v) < 1e-6]:
+            clusters = np.split(v, np.flatnonzero(np.diff(v) >= 1e-6) + 1)  # values within 1e-6 rad
+            for c in (float(np.median(cl)) for cl in clusters if cl.size >= 2):
                 on = found[np.abs(found[:, j] - c) < 1e-6]
                 others = [i for i in free if i != j]
                 if others and np.ptp(on[:, others], axis=0).max() < 1e-3:
