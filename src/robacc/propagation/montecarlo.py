@@ -19,6 +19,7 @@ range fixed by a pilot sample of its own, with under- and overflow).
 
 from __future__ import annotations
 
+import functools
 import math
 import threading
 import time
@@ -381,11 +382,10 @@ def propagate_montecarlo(
             t = tasks[i]
             progress(min(t.stop * BLOCK, samples) - t.start * BLOCK)
 
-    if local:
-        tally.add(tally_blocks(tasks[0], on_block=progress))
-    else:
-        run_chunks(tally_blocks, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
-                   progress=report)  # fmt: skip
+    # the one local chunk reports after each block; chunks elsewhere (picklable) after each chunk
+    func = functools.partial(tally_blocks, on_block=progress) if local else tally_blocks
+    run_chunks(func, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
+               progress=None if local else report)  # fmt: skip
     acc = tally.accumulators()
     results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
     done = tally.samples
