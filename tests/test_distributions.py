@@ -189,6 +189,20 @@ def test_in_place_normal_and_uniform_draw_numpys_streams() -> None:
         np.testing.assert_array_equal(_filled(dist, np.random.default_rng(4), 1000), ref(np.random.default_rng(4)))
 
 
+@pytest.mark.parametrize("bits", [np.random.SFC64, np.random.PCG64, np.random.MT19937, np.random.Philox])
+def test_compiled_normal_fill_is_numpys_stream_and_leaves_the_generator_where_numpy_would(bits: type) -> None:
+    # Normal.sample_into draws with numba's port of numpy's ziggurat (robacc._kernels.normal_fill_kernel):
+    # bit for bit numpy's normal(mu, sigma) for every bit generator (its tail and wedge rejections
+    # included: 2e5 draws reach |z| > 4), in any shape, and the generator's next draw is numpy's
+    ours, theirs = np.random.Generator(bits(21)), np.random.Generator(bits(21))
+    out = np.empty((400, 500))
+    Normal(0.02, mean=-0.1).sample_into(ours, out)
+    ref = theirs.normal(-0.1, 0.02, (400, 500))
+    np.testing.assert_array_equal(out, ref)
+    assert np.abs(ref + 0.1).max() > 4 * 0.02
+    assert ours.random() == theirs.random()
+
+
 def test_cumulants_match_the_density(dist: Distribution) -> None:
     k1, k2, k3, k4 = dist.cumulants()
     assert k1 == pytest.approx(dist.mean(), abs=1e-12) and k2 == pytest.approx(dist.var(), rel=1e-9)
