@@ -227,20 +227,18 @@ TILE = 64
 @njit(inline="always", cache=True)
 def _shifted_tile(cn, sn, nominal, errors, b0, m, col, c_out, s_out):  # pragma: no cover - compiled
     """c_out[i], s_out[i] = cos, sin(nominal + errors[b0 + i, col]) for i < m: one branch-free
-    (vectorizable) loop with the short series when every error of the tile is below TINY_ANGLE, else
-    :func:`_cos_sin_plus` sample by sample."""
-    big = 0.0
+    (vectorizable) loop with the short series, which also finds the largest error; if that is
+    TINY_ANGLE or more, the tile again with :func:`_cos_sin_plus` sample by sample."""
+    largest = 0.0
     for i in range(m):
-        big = max(big, abs(errors[b0 + i, col]))
-    if big < TINY_ANGLE:
-        for i in range(m):
-            e = errors[b0 + i, col]
-            e2 = e * e
-            se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
-            ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
-            c_out[i] = cn * ce - sn * se
-            s_out[i] = sn * ce + cn * se
-    else:
+        e = errors[b0 + i, col]
+        e2 = e * e
+        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
+        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+        c_out[i] = cn * ce - sn * se
+        s_out[i] = sn * ce + cn * se
+        largest = max(largest, abs(e))
+    if largest >= TINY_ANGLE:
         for i in range(m):
             e = errors[b0 + i, col]
             c_out[i], s_out[i] = _cos_sin_plus(cn, sn, nominal + e, e)

@@ -94,11 +94,14 @@ def evaluator(robot: SerialArm, ws: Workspace, linear: bool) -> Callable[[FloatA
     if isinstance(robot, Robot):  # the five-parameter form: one compiled pass per sample
         # a fixed configuration has one nominal pose; otherwise the kernel computes each sample's
         nominal = robot.fkine(ws.q)[None] if ws.q is not None else np.zeros((0, 4, 4))
+        # one configuration as one row: the kernel then shifts its fixed cosines and sines by each
+        # error instead of calling libm for every sample's joint angle
+        fixed = None if ws.q is None else np.ascontiguousarray(ws.q, dtype=np.float64).reshape(1, -1)
 
         def nonlinear(q: FloatArray, e: FloatArray) -> FloatArray:
             out = np.empty((6, q.shape[0])).T  # component by component: each one is tallied alone
-            _kernels.pose_error_kernel(np.ascontiguousarray(q), robot.params, e, robot.revolute,
-                                       robot.base, robot.tool, nominal, out)  # fmt: skip
+            _kernels.pose_error_kernel(np.ascontiguousarray(q) if fixed is None else fixed, robot.params, e,
+                                       robot.revolute, robot.base, robot.tool, nominal, out)  # fmt: skip
             return out
 
         return nonlinear
