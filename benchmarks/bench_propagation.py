@@ -143,8 +143,23 @@ def main() -> None:
         rates.append(n_non / (time.perf_counter() - t0))
     print(f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
           f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})")
+    from robacc.propagation.montecarlo import BLOCK, evaluator, pose_errors_numpy, sample_block
+
+    # the baseline: the same Monte Carlo in plain numpy, each error drawn by its distribution's own
+    # sample() (numpy's samplers) and the perturbed chain by batched numpy fkine
+    plain_rng = np.random.default_rng(3)
+
+    def plain_block() -> None:
+        q_p = puma.workspace.sample(plain_rng, BLOCK)
+        e_p = np.zeros((BLOCK, puma.errors.size))
+        for k, d in puma.errors.entries.items():  # one distribution per parameter in this study
+            e_p[:, k] = d.sample(plain_rng, BLOCK)
+        pose_errors_numpy(puma.robot, puma.workspace, q_p, e_p)
+
+    plain = BLOCK / best_time(plain_block, repeat=3)
+    print(f"   plain numpy Monte Carlo (numpy's samplers, batched numpy fkine): {plain:.3g} samples/s; "
+          f"robacc {np.median(rates) / plain:.0f}x")
     # where a block's time goes, one thread (the run above uses two, each drawing and evaluating)
-    from robacc.propagation.montecarlo import BLOCK, evaluator, sample_block
 
     evaluate = evaluator(puma.robot, puma.workspace, False)
     q, e = sample_block(puma.workspace, puma.errors, np.random.default_rng(0), BLOCK)
