@@ -201,6 +201,8 @@ def test_compiled_normal_fill_is_numpys_stream_and_leaves_the_generator_where_nu
     np.testing.assert_array_equal(out, ref)
     assert np.abs(ref + 0.1).max() > 4 * 0.02
     assert ours.random() == theirs.random()
+    with pytest.raises(ValueError, match="contiguous"):  # draws into a copy would be lost
+        Normal(1.0).sample_into(ours, out[:, 0])
 
 
 def test_cumulants_match_the_density(dist: Distribution) -> None:

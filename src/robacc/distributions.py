@@ -286,6 +286,8 @@ class Normal(_Scipy):
     def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
         # numpy's normal(mu, sigma) is mu + sigma z of this same stream, drawn by numba's port of
         # numpy's ziggurat: the same numbers, 2.5x faster (the Monte Carlo's largest cost)
+        if not out.flags.c_contiguous:  # a reshaped copy would take the draws; numpy's fill refuses too
+            raise ValueError("sample_into needs a C-contiguous output array")
         _kernels.normal_fill_kernel(rng, out.reshape(-1), self.mu, self.sigma)
 
 
