@@ -110,7 +110,8 @@ def run_study(
 
 
 def format_table(result: Result, check: Result | None = None) -> str:
-    """A plain-text table of the summary, in the study's units."""
+    """A plain-text table of the summary, in the study's units: the result's own method, and its
+    Gaussian twin and the Monte Carlo check when there are."""
     s = result.summary()
     g = result.twin.summary()["components"] if result.twin is not None else {}
     m = check.summary()["components"] if check is not None else {}
@@ -120,22 +121,32 @@ def format_table(result: Result, check: Result | None = None) -> str:
         f"{'q' + lv:>11}" for lv in levels
     )
     lines.append(head)
+
+    def row(name: str, unit: str, label: str, src: dict[str, Any]) -> str:
+        qs = " ".join(f"{src['quantiles'][lv]:>11.5g}" for lv in levels)
+        return f"{name:<9} {unit:<4} {label:<10} {src['mean']:>11.5g} {src['std']:>11.5g} {qs}"
+
     for name, c in s["components"].items():
         unit = result.units.of_component(name)
-        for label, src in (("exact", c), ("gaussian", g.get(name)), ("montecarlo", m.get(name))):
+        first = True
+        for label, src in ((result.method, c), ("gaussian", g.get(name)), ("montecarlo", m.get(name))):
             if src is None:
                 continue
-            qs = " ".join(f"{src['quantiles'][lv]:>11.5g}" for lv in levels)
-            lines.append(f"{name if label == 'exact' else '':<9} {unit if label == 'exact' else '':<4} {label:<10} "
-                         f"{src['mean']:>11.5g} {src['std']:>11.5g} {qs}")  # fmt: skip
+            lines.append(row(name if first else "", unit if first else "", label, src))
+            first = False
     if result.envelope is not None:
         r = s["envelope"]["radius"]
-        lines.append(f"P(|dP| <= {r:g} {result.units.length}) = {result.envelope.probability:.6f} (exact)"
-                     + (f", {check.envelope.probability:.6f} +- {check.envelope.standard_error:.1g} (Monte Carlo)"
-                        if check is not None and check.envelope is not None else ""))  # fmt: skip
+
+        def probability(res: Result) -> str:
+            assert res.envelope is not None
+            se = res.envelope.standard_error
+            return f"{res.envelope.probability:.6f}" + (f" +- {se:.1g}" if se is not None else "") + f" ({res.method})"
+
+        lines.append(f"P(|dP| <= {r:g} {result.units.length}) = {probability(result)}"
+                     + (f", {probability(check)}" if check is not None and check.envelope is not None else ""))  # fmt: skip
     comp = result.comparison()
     if comp:
-        lines.append("exact vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items()))
+        lines.append(f"{result.method} vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items()))
     return "\n".join(lines)
 
 
