@@ -463,3 +463,55 @@ def test_a_joint_a_component_does_not_depend_on_gets_one_node() -> None:
     g = np.union1d(full.edges, r["dZ"].edges)
     assert np.max(np.abs(full.cdf(g) - r["dZ"].cdf(g))) < 1e-9
     assert abs(full.std - r["dZ"].std) < 1e-12 * full.std
+
+
+def test_moment_standard_errors_match_the_spread_of_repeated_samples() -> None:
+    # the delta-method standard errors of mean, std, skewness and kurtosis (from the eighth central
+    # moment down) against the actual spread of those estimates over 400 independent batches of a
+    # skewed distribution (gamma(4): skewness 1, kurtosis 4.5); the spread's own relative error is
+    # 1 / sqrt(2 * 399) = 3.5%, so 15% is a 4-sigma band
+    from robacc.propagation.montecarlo import central_moments, moment_standard_errors
+
+    rng = np.random.default_rng(31)
+    n, batches = 4000, 400
+    x = rng.gamma(4.0, size=(batches, n))
+    d = x - x.mean(axis=1, keepdims=True)
+    var = (d**2).mean(axis=1)
+    est = {"mean": x.mean(axis=1), "std": np.sqrt(var), "skewness": (d**3).mean(axis=1) / var**1.5,
+           "kurtosis": (d**4).mean(axis=1) / var**2}  # fmt: skip
+    big = rng.gamma(4.0, size=4_000_000) - 4.0  # the population's moments, about a centre of our choice
+    mu = central_moments(np.array([np.mean(big**k) for k in range(1, 9)]))
+    np.testing.assert_allclose(mu[2:5], [4.0, 8.0, 4.5 * 16], rtol=0.02)  # gamma(4): 4, 2 k, 3 k (k + 2)
+    se = moment_standard_errors(mu, n)
+    for key, values in est.items():
+        assert se[key] == pytest.approx(float(np.std(values, ddof=1)), rel=0.15), key
+
+
+def test_monte_carlo_standard_errors_of_a_normal_answer() -> None:
+    # a fixed pose with normal errors only, sampled in the first-order model: dX is exactly normal, so
+    # the standard errors have closed forms: sigma / sqrt(n) for the mean, sigma / sqrt(2 n) for the
+    # std, sqrt(6 / n) and sqrt(24 / n) for skewness and kurtosis, and sqrt(p (1 - p) / n) / phi(z_p)
+    # sigma for the p-quantile; they also reach summary()'s JSON, in the study's units
+    arm = models.get("puma560")
+    errs = ErrorModel.from_names(6, {f"{p}{j}": Normal(1e-4) for p in ("d", "a", "theta") for j in range(1, 7)})
+    study = Study(arm, Workspace.fixed(np.radians([0.0, 45, -45, 0, 30, 0])), errs)
+    n = 1_000_000
+    r = propagate(study, "montecarlo", samples=n, linear=True, seed=5, components=("dX",))
+    c = r["dX"]
+    sigma = c.std
+    se = c.error["standard_error"]
+    assert se["mean"] == pytest.approx(sigma / math.sqrt(n), rel=1e-9)
+    assert se["std"] == pytest.approx(sigma / math.sqrt(2 * n), rel=0.02)
+    assert se["skewness"] == pytest.approx(math.sqrt(6 / n), rel=0.05)
+    assert se["kurtosis"] == pytest.approx(math.sqrt(24 / n), rel=0.08)
+    q_se = c.quantile_standard_errors([0.00135, 0.5, 0.99865])
+    assert q_se is not None
+    for p, v in q_se.items():
+        expect = math.sqrt(p * (1 - p) / n) / stats.norm.pdf(stats.norm.ppf(p)) * sigma
+        assert v == pytest.approx(expect, rel=0.08 if p == 0.5 else 0.15), p  # about 3 of its own noise
+    exact = propagate(study, twin=False, components=("dX",))
+    assert exact["dX"].quantile_standard_errors([0.5]) is None  # no sampling error, no standard error
+    summary = r.summary()["components"]["dX"]
+    assert summary["standard_error"]["std"] == pytest.approx(se["std"] / r.units.scale("length"))
+    assert set(summary["standard_error"]["quantiles"]) == set(summary["quantiles"])
+    assert "standard_error" not in exact.summary()["components"]["dX"]

@@ -562,12 +562,17 @@ def mixture_cf3_kernel(w3, weights, coef3, shift3, gcov, table_of, values, offse
 
 @njit(nogil=True, cache=True)
 def accumulate_kernel(y, centre, lo, hi, bins, sums, counts):  # pragma: no cover - compiled
-    """One pass over samples y (N,): add (y - centre)^1..4 to sums (4,), count y into the histogram
-    counts (bins + 2,) of [lo, hi) (index 0 below, bins + 1 above); returns (min, max) of y."""
+    """One pass over samples y (N,): add (y - centre)^1..8 to sums (8,) (the eighth power is what the
+    kurtosis' standard error needs), count y into the histogram counts (bins + 2,) of [lo, hi)
+    (index 0 below, bins + 1 above); returns (min, max) of y."""
     s1 = 0.0
     s2 = 0.0
     s3 = 0.0
     s4 = 0.0
+    s5 = 0.0
+    s6 = 0.0
+    s7 = 0.0
+    s8 = 0.0
     vmin = math.inf
     vmax = -math.inf
     scale = bins / (hi - lo)
@@ -575,10 +580,15 @@ def accumulate_kernel(y, centre, lo, hi, bins, sums, counts):  # pragma: no cove
         v = y[i]
         d = v - centre
         d2 = d * d
+        d4 = d2 * d2
         s1 += d
         s2 += d2
         s3 += d2 * d
-        s4 += d2 * d2
+        s4 += d4
+        s5 += d4 * d
+        s6 += d4 * d2
+        s7 += d4 * d2 * d
+        s8 += d4 * d4
         vmin = min(vmin, v)
         vmax = max(vmax, v)
         f = (v - lo) * scale
@@ -593,6 +603,10 @@ def accumulate_kernel(y, centre, lo, hi, bins, sums, counts):  # pragma: no cove
     sums[1] += s2
     sums[2] += s3
     sums[3] += s4
+    sums[4] += s5
+    sums[5] += s6
+    sums[6] += s7
+    sums[7] += s8
     return vmin, vmax
 
 

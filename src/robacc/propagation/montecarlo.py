@@ -130,30 +130,72 @@ def pose_errors_numpy(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatAr
     return np.concatenate([dp, rotation_vectors(rel)], axis=1)
 
 
+#: power sums kept per block and component: up to the eighth, for the kurtosis' standard error
+POWERS = 8
+
+
+def central_moments(raw: FloatArray) -> FloatArray:
+    """Central moments mu_0..mu_P (P + 1,) from the raw moments a_1..a_P (P,) about any centre:
+    mu_k = sum_j C(k, j) a_j (-a_1)^(k - j), a_0 = 1."""
+    a = np.concatenate([[1.0], raw])
+    return np.array([math.fsum(math.comb(k, j) * a[j] * (-a[1]) ** (k - j) for j in range(k + 1))
+                     for k in range(a.size)])  # fmt: skip
+
+
+def moment_standard_errors(mu: FloatArray, n: int) -> dict[str, float]:
+    """Standard errors of the sample mean, std, skewness and Pearson kurtosis of n draws, from the
+    central moments mu_0..mu_8 (delta method; Kendall & Stuart, Advanced Theory of Statistics 1,
+    10.5): the sample central moments m_r have n Cov(m_r, m_s) -> mu_{r+s} - mu_r mu_s
+    - r mu_{r-1} mu_{s+1} - s mu_{r+1} mu_{s-1} + r s mu_{r-1} mu_{s-1} mu_2, and
+    std = m2^(1/2), skewness = m3 m2^(-3/2), kurtosis = m4 m2^(-2) are smooth functions of them."""
+    m = [float(v) for v in mu]
+    m[1] = 0.0
+    var = m[2]
+    if not var > 0:
+        return {"mean": 0.0, "std": 0.0, "skewness": 0.0, "kurtosis": 0.0}
+
+    def cov(r: int, t: int) -> float:
+        return (m[r + t] - m[r] * m[t] - r * m[r - 1] * m[t + 1] - t * m[r + 1] * m[t - 1]
+                + r * t * m[r - 1] * m[t - 1] * m[2])  # fmt: skip
+
+    sigma = np.array([[cov(r, t) for t in (2, 3, 4)] for r in (2, 3, 4)])
+    grads = {
+        "std": np.array([0.5 / math.sqrt(var), 0.0, 0.0]),
+        "skewness": np.array([-1.5 * m[3] * var**-2.5, var**-1.5, 0.0]),
+        "kurtosis": np.array([-2.0 * m[4] * var**-3, 0.0, var**-2]),
+    }
+    out = {"mean": math.sqrt(var / n)}
+    for key, g in grads.items():
+        out[key] = math.sqrt(max(float(g @ sigma @ g), 0.0) / n)
+    return out
+
+
 @dataclass
 class Accumulator:
-    """What one component's samples add up to: power sums about a pilot centre, extremes and a fine
-    histogram of [lo, hi) (with under- and overflow cells)."""
+    """What one component's samples add up to: power sums (1st to :data:`POWERS`-th) about a pilot
+    centre, extremes and a fine histogram of [lo, hi) (with under- and overflow cells)."""
 
     centre: float
     lo: float
     hi: float
     n: int = 0
-    sums: FloatArray = field(default_factory=lambda: np.zeros(4))
+    sums: FloatArray = field(default_factory=lambda: np.zeros(POWERS))
     counts: NDArray[np.int64] = field(default_factory=lambda: np.zeros(BINS + 2, dtype=np.int64))
     vmin: float = math.inf
     vmax: float = -math.inf
 
+    def central(self) -> FloatArray:
+        """Central moments mu_0..mu_8 of the samples."""
+        return central_moments(self.sums / self.n)
+
     def moments(self) -> tuple[float, float, float, float]:
-        m1, m2, m3, m4 = self.sums / self.n
-        var = m2 - m1 * m1
-        mean = self.centre + m1
-        c3 = m3 - 3 * m1 * m2 + 2 * m1**3
-        c4 = m4 - 4 * m1 * m3 + 6 * m1 * m1 * m2 - 3 * m1**4
+        mu = self.central()
+        mean = self.centre + self.sums[0] / self.n
+        var = mu[2]
         sd = math.sqrt(max(var, 0.0))
         if sd == 0:
             return mean, 0.0, 0.0, 3.0
-        return mean, sd, c3 / sd**3, c4 / var**2
+        return mean, sd, mu[3] / sd**3, mu[4] / var**2
 
     def result(self, name: str, points: int) -> ComponentResult:
         mean, sd, skew, kurt = self.moments()
@@ -171,14 +213,9 @@ class Accumulator:
         dx = x[1] - x[0]
         out_edges = np.concatenate([x - dx / 2, [x[-1] + dx / 2]])
         pdf = np.diff(np.interp(out_edges, edges_fine, cdf_fine)) / dx
-        n = self.n
-        se = {
-            "samples": n,
-            "mean": sd / math.sqrt(n),
-            "std": sd * math.sqrt(max(kurt - 1.0, 0.0) / (4 * n)),
-            "histogram_bin": (self.hi - self.lo) / BINS,
-            "outside_histogram": int(self.counts[0] + self.counts[-1]),
-        }
+        se: dict[str, Any] = {"samples": self.n, **moment_standard_errors(self.central(), self.n),
+                              "histogram_bin": (self.hi - self.lo) / BINS,
+                              "outside_histogram": int(self.counts[0] + self.counts[-1])}  # fmt: skip
         return ComponentResult(
             name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se}
         )
@@ -275,13 +312,13 @@ class BlockTask:
 
 
 def tally_blocks(task: BlockTask, on_block: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
-    """The chunk's per-block tallies: power sums ``sums`` (B, C, 4), ``vmin``/``vmax`` (B, C), samples
+    """The chunk's per-block tallies: power sums ``sums`` (B, C, POWERS), ``vmin``/``vmax`` (B, C), samples
     ``size`` (B,) and inside-envelope counts ``inside`` (B,), and its histogram ``counts`` (C, BINS + 2).
     Everything a block adds is kept apart from the other blocks (or is an integer), so totals do not
     depend on how blocks are grouped into chunks or which worker ran them. ``on_block(n)`` is called
     after each block of n samples."""
     nb, nc = task.stop - task.start, len(task.rows)
-    sums = np.zeros((nb, nc, 4))
+    sums = np.zeros((nb, nc, POWERS))
     vmin, vmax = np.full((nb, nc), math.inf), np.full((nb, nc), -math.inf)
     size, inside = np.zeros(nb, dtype=np.int64), np.zeros(nb, dtype=np.int64)
     counts = np.zeros((nc, BINS + 2), dtype=np.int64)
@@ -323,11 +360,11 @@ class Tally:
 
     def accumulators(self) -> list[Accumulator]:
         order = sorted(self.blocks)
-        sums = np.array([self.blocks[b][0] for b in order])  # (B, C, 4)
+        sums = np.array([self.blocks[b][0] for b in order])  # (B, C, POWERS)
         out = []
         for c, (centre, lo, hi) in enumerate(self.pilot):
             acc = Accumulator(float(centre), float(lo), float(hi), n=self.samples, counts=self.counts[c].copy())
-            acc.sums = np.array([math.fsum(sums[:, c, k]) for k in range(4)])
+            acc.sums = np.array([math.fsum(sums[:, c, k]) for k in range(POWERS)])
             acc.vmin = float(min(self.blocks[b][1][c] for b in order))
             acc.vmax = float(max(self.blocks[b][2][c] for b in order))
             out.append(acc)

@@ -97,6 +97,26 @@ class ComponentResult:
         ps = np.atleast_1d(np.asarray(ps, dtype=float))
         return {float(p): float(v) for p, v in zip(ps, self.ppf(ps), strict=True)}
 
+    def quantile_standard_errors(self, ps: ArrayLike) -> dict[float, float] | None:
+        """Standard errors of sampled quantiles (None for an answer without sampling error).
+
+        The p-quantile of n draws has standard error sqrt(p (1 - p) / n) / f(x_p). The density
+        f(x_p) is estimated as 2 h over the distance between the sampled quantiles at p - h and
+        p + h. Here h is 1.96 times that binomial standard error of p (the order statistics of a
+        95% interval), at least 200 / n so that enough draws fall in between, and at most
+        min(p, 1 - p) / 2."""
+        sampled = self.error.get("standard_error")
+        if not sampled:
+            return None
+        n = int(sampled["samples"])
+        out = {}
+        for p in np.atleast_1d(np.asarray(ps, dtype=float)):
+            sp = math.sqrt(p * (1.0 - p) / n)
+            h = min(max(1.96 * sp, 200.0 / n), min(p, 1.0 - p) / 2.0)
+            lo, hi = self.ppf([p - h, p + h]) if h > 0 else (0.0, 0.0)
+            out[float(p)] = float(sp * (hi - lo) / (2.0 * h)) if h > 0 else 0.0
+        return out
+
     def pdf_at(self, x: ArrayLike) -> FloatArray:
         """The cell-averaged density interpolated linearly to other points."""
         return np.interp(np.asarray(x, dtype=float), self.x, self.pdf, left=0.0, right=0.0)
@@ -128,20 +148,30 @@ class Result:
         return self.components[name]
 
     def summary(self) -> dict[str, Any]:
-        """The ``summary --json`` object of the spec, in the study's units."""
+        """The ``summary --json`` object of the spec, in the study's units. A sampled answer (Monte
+        Carlo) adds, beside the spec's keys, ``standard_error`` with the same layout: per component
+        ``{"mean", "std", "quantiles": {...}}``, and the envelope's probability's."""
         out: dict[str, Any] = {"components": {}}
         for name, c in self.components.items():
             s = self.units.scale(Units.kind_of_component(name))
-            out["components"][name] = {
+            entry: dict[str, Any] = {
                 "mean": c.mean / s,
                 "std": c.std / s,
                 "quantiles": {_level(p): v / s for p, v in c.quantiles(self.quantile_levels).items()},
             }
+            q_se = c.quantile_standard_errors(self.quantile_levels)
+            if q_se is not None:
+                se = c.error["standard_error"]
+                entry["standard_error"] = {"mean": se["mean"] / s, "std": se["std"] / s,
+                                           "quantiles": {_level(p): v / s for p, v in q_se.items()}}  # fmt: skip
+            out["components"][name] = entry
         if self.envelope is not None:
             out["envelope"] = {
                 "radius": self.envelope.radius / self.units.scale("length"),
                 "probability": self.envelope.probability,
             }
+            if self.envelope.standard_error is not None:
+                out["envelope"]["standard_error"] = self.envelope.standard_error
         return out
 
     def comparison(self) -> dict[str, dict[str, float]]:

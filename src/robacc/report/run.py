@@ -10,7 +10,7 @@ from typing import Any
 
 from robacc.progress import Bar
 from robacc.propagation import Result, propagate
-from robacc.propagation.montecarlo import CHUNK_BLOCKS
+from robacc.propagation.montecarlo import CHUNK_BLOCKS, POWERS
 from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.html import report_html
 from robacc.report.plots import component_figure
@@ -67,7 +67,7 @@ def run_study(
     store = None
     if check:
         identity = {"job": "montecarlo", "study": fingerprint(study), "samples": check, "seed": seed,
-                    "points": points, "chunk": chunk_blocks}  # fmt: skip
+                    "points": points, "chunk": chunk_blocks, "powers": POWERS}  # fmt: skip
         store = ChunkStore(out, "montecarlo", identity, resume=resume)
         with Bar(check, "Monte Carlo check", quiet=quiet) as update:
             mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points, progress=update,
@@ -110,8 +110,8 @@ def run_study(
 
 
 def format_table(result: Result, check: Result | None = None) -> str:
-    """A plain-text table of the summary, in the study's units: the result's own method, and its
-    Gaussian twin and the Monte Carlo check when there are."""
+    """A plain-text table of the summary, in the study's units: the result's own method, its Gaussian
+    twin and the Monte Carlo check when there are, and under every sampled row its standard errors."""
     s = result.summary()
     g = result.twin.summary()["components"] if result.twin is not None else {}
     m = check.summary()["components"] if check is not None else {}
@@ -134,6 +134,8 @@ def format_table(result: Result, check: Result | None = None) -> str:
                 continue
             lines.append(row(name if first else "", unit if first else "", label, src))
             first = False
+            if "standard_error" in src:
+                lines.append(row("", "", "  +- s.e.", src["standard_error"]))
     if result.envelope is not None:
         r = s["envelope"]["radius"]
 
