@@ -150,6 +150,21 @@ def test_summary_json_contract() -> None:
         "deltaY",
         "deltaZ",
     }
+    # a sampled answer adds standard errors beside the spec's keys, in the same layout
+    se = obj["components"]["dX"]["standard_error"]
+    assert set(se) == {"mean", "std", "quantiles"} and set(se["quantiles"]) == {"0.00135", "0.5", "0.99865"}
+    assert 0 < se["mean"] < obj["components"]["dX"]["std"]
+
+
+def test_summary_table_names_the_method_and_its_standard_errors() -> None:
+    code, text, err = run("summary", str(SPEC / "fixed_pose.toml"), "--method", "montecarlo", "--samples", "20000")
+    assert code == 0, err
+    lines = text.splitlines()
+    assert lines[1].split()[:3] == ["dX", "mm", "montecarlo"] and "exact" not in text
+    assert lines[2].split()[:2] == ["+-", "s.e."]
+    assert "(montecarlo)" in lines[-1] and "+-" in lines[-1]  # the envelope, with its standard error
+    code, text, _ = run("summary", str(SPEC / "fixed_pose.toml"))
+    assert text.splitlines()[1].split()[:3] == ["dX", "mm", "exact"] and "s.e." not in text
 
 
 def test_run_writes_everything(tmp_path: Path) -> None:
