@@ -33,6 +33,8 @@ def test_report_is_self_contained(report: Path) -> None:
     for anchor in ('id="study"', 'id="robot"', 'id="components"', 'id="envelope"', 'id="figures"', 'id="run"'):
         assert anchor in text
     assert "mean (Monte Carlo)" in text and "puma560" in text
+    # the Monte Carlo check's figures come with their standard errors: 6 means, 6 stds, the envelope
+    assert text.count(" +- ") == 13
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed (make test installs it)")

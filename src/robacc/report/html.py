@@ -39,6 +39,15 @@ def _fmt(v: Any) -> str:
     return "" if v is None else str(v)
 
 
+def _with_se(figures: dict[str, Any] | None, key: str) -> str | None:
+    """A sampled figure as 'value +- standard error' (its JSON's ``standard_error``)."""
+    if not figures or figures.get(key) is None:
+        return None
+    se = figures.get("standard_error")
+    se = se.get(key) if isinstance(se, dict) else se
+    return _fmt(figures[key]) + (f" +- {se:.2g}" if isinstance(se, float) else "")
+
+
 def _image(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     name = html.escape(path.stem)
@@ -71,7 +80,7 @@ def report_html(study: Study, summary: dict[str, Any], figures: list[Path], seco
         gq = g.get("quantiles", {})
         rows.append([name, u.of_component(name), comp.get("mean"), g.get("mean"), comp.get("std"), g.get("std"),
                      q.get(lo), gq.get(lo), q.get(hi), gq.get(hi), comparison.get(name, {}).get("ks"),
-                     mc.get(name, {}).get("mean"), mc.get(name, {}).get("std")])  # fmt: skip
+                     _with_se(mc.get(name), "mean"), _with_se(mc.get(name), "std")])  # fmt: skip
     lo_label, hi_label = (levels[0], levels[-1]) if levels else ("", "")
     parts.append(_table(["component", "unit", "mean", "mean (Gaussian)", "std", "std (Gaussian)",
                          f"q {lo_label}", f"q {lo_label} (Gaussian)", f"q {hi_label}", f"q {hi_label} (Gaussian)",
@@ -79,8 +88,9 @@ def report_html(study: Study, summary: dict[str, Any], figures: list[Path], seco
     env = summary.get("envelope")
     if env:
         parts.append('<h2 id="envelope">Envelope</h2>')
-        row = [f"{env.get('radius')} {u.length}", env.get("probability"), env.get("error")]
-        parts.append(_table(["radius", "P(|dP| <= radius)", "error"], [row], "envelope"))
+        row = [f"{env.get('radius')} {u.length}", env.get("probability"), env.get("error"),
+               _with_se(summary.get("montecarlo", {}).get("envelope"), "probability")]  # fmt: skip
+        parts.append(_table(["radius", "P(|dP| <= radius)", "error", "Monte Carlo"], [row], "envelope"))
     if figures:
         parts.append('<h2 id="figures">Figures</h2><div class="figures">' + "".join(_image(p) for p in figures) + "</div>")
     versions = {p: _version(p) for p in ("robacc", "numpy", "scipy", "numba", "matplotlib")}
