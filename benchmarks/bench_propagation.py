@@ -143,6 +143,10 @@ def main() -> None:
         rates.append(n_non / (time.perf_counter() - t0))
     print(f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
           f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})")
+    t0 = time.perf_counter()
+    propagate(whole, "montecarlo", samples=n_non)
+    print(f"   over the whole workspace (section 4's study, every joint moving): {n_non / (time.perf_counter() - t0):.3g} "
+          "samples/s")
     from robacc.propagation.montecarlo import BLOCK, evaluator, pose_errors_numpy, sample_block
 
     # the baseline: the same Monte Carlo in plain numpy, each error drawn by its distribution's own

@@ -245,6 +245,46 @@ def _shifted_tile(cn, sn, nominal, errors, b0, m, col, c_out, s_out):  # pragma:
 
 
 @njit(inline="always", cache=True)
+def _shifted_each(cn, sn, base, q, errors, b0, m, j, col, c_out, s_out):  # pragma: no cover - compiled
+    """:func:`_shifted_tile` with a nominal angle base + q[b0 + i, j] of its own for each sample, whose
+    cosines and sines cn[i], sn[i] the caller has computed (for the nominal pose as well)."""
+    largest = 0.0
+    for i in range(m):
+        e = errors[b0 + i, col]
+        e2 = e * e
+        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
+        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+        c_out[i] = cn[i] * ce - sn[i] * se
+        s_out[i] = sn[i] * ce + cn[i] * se
+        largest = max(largest, abs(e))
+    if largest >= TINY_ANGLE:
+        for i in range(m):
+            e = errors[b0 + i, col]
+            c_out[i], s_out[i] = _cos_sin_plus(cn[i], sn[i], base + q[b0 + i, j] + e, e)
+
+
+@njit(inline="always", cache=True)
+def _link_tile(trig, a, m):  # pragma: no cover - compiled
+    """a = the link transforms (thesis eq A.3) of a tile, entry r of sample i at a[r, i], from
+    trig rows cos, sin of theta, alpha, beta, then d and a (8, TILE)."""
+    for i in range(m):
+        ct, st, ca, sa, cb, sb = trig[0, i], trig[1, i], trig[2, i], trig[3, i], trig[4, i], trig[5, i]
+        al = trig[7, i]
+        a[0, i] = ct * cb - st * sa * sb
+        a[1, i] = -st * ca
+        a[2, i] = ct * sb + st * sa * cb
+        a[3, i] = al * ct
+        a[4, i] = st * cb + ct * sa * sb
+        a[5, i] = ct * ca
+        a[6, i] = st * sb - ct * sa * cb
+        a[7, i] = al * st
+        a[8, i] = -ca * sb
+        a[9, i] = sa
+        a[10, i] = ca * cb
+        a[11, i] = trig[6, i]
+
+
+@njit(inline="always", cache=True)
 def _tile_mul(t, a, u, m):  # pragma: no cover - compiled
     """u = t a for tiles of 3x4 affine matrices, entry r of sample i at [r, i], i < m."""
     for r in range(3):
@@ -267,7 +307,9 @@ def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  #
     3x4 running product an array over the tile: the loops are branch-free and vectorize. The cosines
     and sines of the nominal angles that do not change from sample to sample (alpha and beta always,
     theta unless a revolute joint moves) are computed once and shifted by each error
-    (:func:`_shifted_tile`). The same arithmetic as :func:`fkine_kernel` per sample, up to rounding.
+    (:func:`_shifted_tile`); a moving joint's are computed once per sample and serve both poses
+    (:func:`_shifted_each`), each sample's nominal pose (N == 0) being walked in tiles beside the
+    perturbed one. The same arithmetic as :func:`fkine_kernel` per sample, up to rounding.
 
     Serial and without the GIL: Monte Carlo runs one per core, each on its own block, beside the
     drawing of the next blocks (a parallel kernel would wait for its slowest thread)."""
@@ -289,65 +331,74 @@ def pose_error_kernel(q, params, errors, revolute, base, tool, nominal, out):  #
     t = np.empty((12, TILE))
     a = np.empty((12, TILE))
     u = np.empty((12, TILE))
-    trig = np.empty((7, TILE))  # cos, sin of theta, alpha, beta; d
+    trig = np.empty((8, TILE))  # cos, sin of theta, alpha, beta; d; a (perturbed)
+    own = nn == 0  # each sample's nominal pose, walked beside the perturbed one
+    tn_tile = np.empty((12, TILE))
+    un = np.empty((12, TILE))
+    ntrig = np.empty((8, TILE))  # the same, nominal
     for start in range(0, nb, TILE):
         m = min(TILE, nb - start)
         for r in range(12):
             for i in range(m):
                 t[r, i] = b0t[r]
+        if own:
+            for r in range(12):
+                for i in range(m):
+                    tn_tile[r, i] = b0t[r]
         for j in range(n):
             c5 = 5 * j
-            if revolute[j] and nq > 1:  # the joint moves: theta's nominal changes with the sample
+            moving = revolute[j] and nq > 1
+            if moving:  # theta's nominal changes with the sample: libm once, for both poses
                 for i in range(m):
-                    angle = params[j, 0] + q[start + i, j] + errors[start + i, c5]
-                    trig[0, i] = math.cos(angle)
-                    trig[1, i] = math.sin(angle)
+                    angle = params[j, 0] + q[start + i, j]
+                    ntrig[0, i] = math.cos(angle)
+                    ntrig[1, i] = math.sin(angle)
+                _shifted_each(ntrig[0], ntrig[1], params[j, 0], q, errors, start, m, j, c5, trig[0], trig[1])
             else:
                 _shifted_tile(cs[j, 0, 0], cs[j, 0, 1], nom[j, 0], errors, start, m, c5, trig[0], trig[1])
             _shifted_tile(cs[j, 1, 0], cs[j, 1, 1], nom[j, 1], errors, start, m, c5 + 3, trig[2], trig[3])
             _shifted_tile(cs[j, 2, 0], cs[j, 2, 1], nom[j, 2], errors, start, m, c5 + 4, trig[4], trig[5])
             for i in range(m):
                 trig[6, i] = params[j, 1] + errors[start + i, c5 + 1]  # d
+                trig[7, i] = params[j, 2] + errors[start + i, c5 + 2]  # a
             if not revolute[j]:
                 for i in range(m):
                     trig[6, i] += q[start + i if nq > 1 else 0, j]
-            for i in range(m):
-                ct, st, ca, sa, cb, sb = trig[0, i], trig[1, i], trig[2, i], trig[3, i], trig[4, i], trig[5, i]
-                d = trig[6, i]
-                al = params[j, 2] + errors[start + i, c5 + 2]
-                a[0, i] = ct * cb - st * sa * sb
-                a[1, i] = -st * ca
-                a[2, i] = ct * sb + st * sa * cb
-                a[3, i] = al * ct
-                a[4, i] = st * cb + ct * sa * sb
-                a[5, i] = ct * ca
-                a[6, i] = st * sb - ct * sa * cb
-                a[7, i] = al * st
-                a[8, i] = -ca * sb
-                a[9, i] = sa
-                a[10, i] = ca * cb
-                a[11, i] = d
+            _link_tile(trig, a, m)
             _tile_mul(t, a, u, m)
             t, u = u, t
+            if own:
+                for i in range(m):
+                    if not moving:
+                        ntrig[0, i] = cs[j, 0, 0]
+                        ntrig[1, i] = cs[j, 0, 1]
+                    ntrig[2, i] = cs[j, 1, 0]
+                    ntrig[3, i] = cs[j, 1, 1]
+                    ntrig[4, i] = cs[j, 2, 0]
+                    ntrig[5, i] = cs[j, 2, 1]
+                    ntrig[6, i] = params[j, 1] + (q[start + i if nq > 1 else 0, j] if not revolute[j] else 0.0)
+                    ntrig[7, i] = params[j, 2]
+                _link_tile(ntrig, a, m)
+                _tile_mul(tn_tile, a, un, m)
+                tn_tile, un = un, tn_tile
         for r in range(12):
             for i in range(m):
                 a[r, i] = tl[r]
         _tile_mul(t, a, u, m)
         t, u = u, t
+        if own:
+            _tile_mul(tn_tile, a, un, m)
+            tn_tile, un = un, tn_tile
         for i in range(m):
             b = start + i
-            qi = b if nq > 1 else b - b
             ni = b if nn > 1 else b - b
             tt = (t[0, i], t[1, i], t[2, i], t[3, i], t[4, i], t[5, i], t[6, i], t[7, i],
                   t[8, i], t[9, i], t[10, i], t[11, i])  # fmt: skip
-            if nn > 0:
+            if own:
+                tn = (tn_tile[0, i], tn_tile[1, i], tn_tile[2, i], tn_tile[3, i], tn_tile[4, i], tn_tile[5, i],
+                      tn_tile[6, i], tn_tile[7, i], tn_tile[8, i], tn_tile[9, i], tn_tile[10, i], tn_tile[11, i])  # fmt: skip
+            else:
                 tn = _affine(nominal[ni])
-            else:  # the nominal pose of this sample's configuration
-                tn = b0t
-                for j in range(n):
-                    theta, d = _moved(params[j, 0], params[j, 1], q[qi, j], revolute[j])
-                    tn = _mul(tn, _link(theta, d, params[j, 2], params[j, 3], params[j, 4]))
-                tn = _mul(tn, tl)
             out[b, 0] = tt[3] - tn[3]
             out[b, 1] = tt[7] - tn[7]
             out[b, 2] = tt[11] - tn[11]
