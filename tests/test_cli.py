@@ -13,6 +13,8 @@ from click.testing import CliRunner
 from robacc import models, pose_error
 from robacc.cli import main
 
+SPEC = Path(__file__).parent / "fixtures" / "spec"
+
 
 def run(*args: str) -> tuple[int, str, str]:
     result = CliRunner().invoke(main, list(args))
@@ -55,6 +57,7 @@ def test_pose_error_prints_first_order_and_nonlinear(tmp_path: Path) -> None:
         (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "MISSING"], "file not found"),
         (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "BADLINK"], "errors.link.7"),
         (["pose-error", "thesis3dof", "--q", "1,2,3", "--errors", "BADVAL"], "errors.d = 'x'"),
+        (["summary", str(SPEC / "fixed_pose.toml"), "--linear"], "--linear: needs --method montecarlo"),
     ],
 )
 def test_bad_input_exits_2_with_one_message(tmp_path: Path, args: list[str], message: str) -> None:
@@ -105,9 +108,6 @@ def test_demo_runs_the_builtin_study(tmp_path: Path) -> None:
     assert "P(|dP| <= 0.5 mm)" in text
 
 
-SPEC = Path(__file__).parent / "fixtures" / "spec"
-
-
 def test_pdf_csv_contract(tmp_path: Path) -> None:
     out = tmp_path / "dx.csv"
     code, _, err = run("pdf", str(SPEC / "fixed_pose.toml"), "--component", "dX", "--out", str(out))
@@ -154,6 +154,33 @@ def test_summary_json_contract() -> None:
     se = obj["components"]["dX"]["standard_error"]
     assert set(se) == {"mean", "std", "quantiles"} and set(se["quantiles"]) == {"0.00135", "0.5", "0.99865"}
     assert 0 < se["mean"] < obj["components"]["dX"]["std"]
+
+
+def test_linear_monte_carlo_from_the_command_line_is_the_python_one(tmp_path: Path) -> None:
+    # pdf/summary --method montecarlo --linear sample the first-order model: the same numbers as
+    # propagate(..., linear=True) with the same seed, and not those of the nonlinear kinematics
+    import json
+
+    from robacc.propagation import propagate
+    from robacc.study import load_study
+
+    study = load_study(SPEC / "fixed_pose.toml")
+    code, text, err = run("summary", str(SPEC / "fixed_pose.toml"), "--json", "--method", "montecarlo", "--linear",
+                          "--samples", "70000", "--seed", "3")  # fmt: skip
+    assert code == 0, err
+    lin = propagate(study, "montecarlo", samples=70_000, seed=3, linear=True)
+    non = propagate(study, "montecarlo", samples=70_000, seed=3)
+    got = json.loads(text)["components"]["dX"]["mean"]
+    assert got == pytest.approx(lin.summary()["components"]["dX"]["mean"], rel=1e-12)
+    # the same draws through the nonlinear kinematics: dX's second-order bias, -5.6e-3 mm here
+    assert abs(got - non.summary()["components"]["dX"]["mean"]) > 3e-3
+    out = tmp_path / "dx.csv"
+    code, _, err = run("pdf", str(SPEC / "fixed_pose.toml"), "--component", "dX", "--method", "montecarlo",
+                       "--linear", "--samples", "70000", "--seed", "3", "--out", str(out))  # fmt: skip
+    assert code == 0, err
+    pdf = np.loadtxt(out, delimiter=",", skiprows=1)
+    ref = propagate(study, "montecarlo", samples=70_000, seed=3, linear=True, points=201, components=("dX",))["dX"]
+    np.testing.assert_allclose(pdf[:, 1], ref.pdf * study.units.scale("length"), rtol=1e-10)  # the CSV has 12 digits
 
 
 def test_summary_table_names_the_method_and_its_standard_errors() -> None:

@@ -61,3 +61,17 @@ def test_run_shows_a_bar_on_a_terminal_and_not_with_quiet(tmp_path: Path, monkey
         assert ("Monte Carlo check" in shown) is not quiet, shown[:200]
         if not quiet:
             assert "/200k" in shown  # the bar counts samples against the requested total
+
+
+def test_summary_and_pdf_show_a_monte_carlo_bar_on_a_terminal(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    from robacc.cli import _propagate_with_bar
+
+    shown = {}
+    for method in ("montecarlo", "exact"):
+        term = _Terminal()
+        monkeypatch.setattr(sys, "stderr", term)
+        _propagate_with_bar(load_study(PUMA), method, 150_000, twin=False)
+        monkeypatch.undo()
+        shown[method] = term.getvalue()
+    assert "Monte Carlo" in shown["montecarlo"] and "/150k" in shown["montecarlo"], shown["montecarlo"][:200]
+    assert shown["exact"] == ""  # no sampling, no bar

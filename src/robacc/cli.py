@@ -267,6 +267,28 @@ SAMPLES = click.option(
     "--samples", type=click.IntRange(min=2), default=1_000_000, show_default=True, help="Monte Carlo samples"
 )
 SEED = click.option("--seed", type=int, default=0, show_default=True, help="random seed (Monte Carlo, QMC)")
+LINEAR = click.option(
+    "--linear", is_flag=True,
+    help="with --method montecarlo: sample the first-order model instead of the nonlinear kinematics "
+    "(what separates linearization error from sampling error)",
+)  # fmt: skip
+
+
+def _linear_needs_montecarlo(method: str, linear: bool) -> None:
+    if linear and method != "montecarlo":
+        raise InputError(f"needs --method montecarlo (the {method} method does not sample; exact is "
+                         "the first-order model already)", key="--linear")  # fmt: skip
+
+
+def _propagate_with_bar(study: Any, method: str, samples: int, **kwargs: Any) -> Any:
+    """propagate(), with a progress bar on stderr (a terminal only) when it samples."""
+    from robacc.progress import Bar
+    from robacc.propagation import propagate
+
+    if method != "montecarlo":
+        return propagate(study, method, samples=samples, **kwargs)
+    with Bar(samples, "Monte Carlo") as update:
+        return propagate(study, method, samples=samples, progress=update, **kwargs)
 
 
 @main.command("pdf")
@@ -281,18 +303,21 @@ SEED = click.option("--seed", type=int, default=0, show_default=True, help="rand
 )
 @SAMPLES
 @SEED
+@LINEAR
 @_user_errors
 def pdf_cmd(
-    study: str, component: str, method: str, points: int, out_file: str | None, samples: int, seed: int
-) -> None:
+    study: str, component: str, method: str, points: int, out_file: str | None, samples: int, seed: int,
+    linear: bool,
+) -> None:  # fmt: skip
     """The density of one COMPONENT of STUDY as CSV (x,pdf) in the study's units."""
-    from robacc.propagation import propagate
     from robacc.report.files import write_atomic
     from robacc.report.run import pdf_csv
     from robacc.study import load_study
 
+    _linear_needs_montecarlo(method, linear)
     s = load_study(study)
-    r = propagate(s, method, points=points, samples=samples, seed=seed, twin=False, components=(component,))
+    r = _propagate_with_bar(s, method, samples, points=points, seed=seed, linear=linear, twin=False,
+                            components=(component,))  # fmt: skip
     text = pdf_csv(r, component, s.units)
     if out_file:
         write_atomic(out_file, text)
@@ -306,16 +331,17 @@ def pdf_cmd(
 @click.option("--json", "as_json", is_flag=True, help="print the spec's JSON object")
 @SAMPLES
 @SEED
+@LINEAR
 @_user_errors
-def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int) -> None:
+def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int, linear: bool) -> None:
     """Mean, standard deviation and quantiles of each component (and the envelope probability)."""
-    from robacc.propagation import propagate
     from robacc.report.files import json_text
     from robacc.report.run import format_table
     from robacc.study import load_study
 
+    _linear_needs_montecarlo(method, linear)
     s = load_study(study)
-    r = propagate(s, method, samples=samples, seed=seed, twin=not as_json and method == "exact")
+    r = _propagate_with_bar(s, method, samples, seed=seed, linear=linear, twin=not as_json and method == "exact")
     click.echo(json_text(r.summary()) if as_json else format_table(r), nl=not as_json)
 
 
