@@ -154,8 +154,6 @@ def test_samples_follow_the_cdf(dist: Distribution) -> None:
     # in-place one is what Monte Carlo uses; the beta product path is exercised by the integer shapes)
     from scipy import stats
 
-    if "Empirical(" in repr(dist):
-        return  # it resamples the raw measurements by design (its cdf is their kernel smoothing)
     n = 100_000
     for x in (dist.sample(np.random.default_rng(7), n), _filled(dist, np.random.default_rng(8), n)):
         assert stats.kstest(x, dist.cdf).statistic < 1.95 / math.sqrt(n)
@@ -262,11 +260,18 @@ def test_fixed_is_a_point_mass() -> None:
     assert f.ppf([0.5]) == pytest.approx([0.3])
 
 
-def test_empirical_samples_raw_measurements_and_keeps_moments() -> None:
+def test_empirical_samples_its_smoothed_density_and_keeps_moments() -> None:
+    # the smoothed bootstrap: draws spread around the measurements (not only the six values), with
+    # the measurements' mean and variance (within 4.5 standard errors); their KS against the
+    # smoothed cdf is test_samples_follow_the_cdf's
     data = np.array([0.1, 0.4, 0.35, 0.2, 0.9, 0.5])
     e = Empirical(data)
-    drawn = e.sample(np.random.default_rng(1), 1000)
-    assert set(np.unique(drawn)) <= set(data)
+    n = 200_000
+    drawn = e.sample(np.random.default_rng(1), n)
+    assert np.unique(drawn).size > n // 2
+    assert abs(drawn.mean() - data.mean()) < 4.5 * data.std() / math.sqrt(n)
+    m4 = float(np.mean((drawn - drawn.mean()) ** 4))
+    assert abs(drawn.var() - data.var()) < 4.5 * math.sqrt((m4 - data.var() ** 2) / n)
     assert e.mean() == pytest.approx(data.mean())
     assert e.var() == pytest.approx(data.var())
     # the smoothed density keeps the sample variance exactly

@@ -515,3 +515,19 @@ def test_monte_carlo_standard_errors_of_a_normal_answer() -> None:
     assert summary["standard_error"]["std"] == pytest.approx(se["std"] / r.units.scale("length"))
     assert set(summary["standard_error"]["quantiles"]) == set(summary["quantiles"])
     assert "standard_error" not in exact.summary()["components"]["dX"]
+
+
+def test_monte_carlo_of_an_empirical_error_samples_the_density_the_exact_method_propagates() -> None:
+    # a bimodal set of 400 measured joint errors dominating a 1-DOF arm: Monte Carlo draws the same
+    # smoothed density (the smoothed bootstrap) that the exact method propagates, so the two agree
+    # within the KS band (resampling the raw points instead was 0.11 away, 35 times the band)
+    from robacc.distributions import Empirical
+
+    rng = np.random.default_rng(17)
+    data = np.concatenate([rng.normal(-2e-3, 3e-4, 250), rng.normal(1.5e-3, 5e-4, 150)])
+    arm = models.get("thesis1dof")
+    study = Study(arm, Workspace.fixed([0.3]), ErrorModel.from_names(1, {"theta1": Empirical(data)}))
+    n = 400_000
+    exact = propagate(study, twin=False, components=("dX",))["dX"]
+    mc = propagate(study, "montecarlo", samples=n, linear=True, seed=2, components=("dX",))["dX"]
+    assert ks(exact, mc) < ks_band(n)

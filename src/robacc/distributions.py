@@ -570,15 +570,16 @@ class Fixed(Distribution):
 
 
 class Empirical(Distribution):
-    """Measured errors, as they are.
+    """Measured errors, as they are, smoothed into a density.
 
-    For Monte Carlo, :meth:`sample` resamples the measurements themselves (bootstrap). For densities
-    (pdf, cdf, cf), the measurements are smoothed by a variance-preserving Gaussian kernel estimate
-    (Jones, 1991): the density of Y = m + (X* - m + h Z) / sqrt(1 + h^2 / s^2), X* a resampled
-    measurement and Z standard normal, i.e. kernels of width h / sqrt(1 + h^2 / s^2) on the points
-    shrunk towards the mean, with Silverman's bandwidth h = 0.9 min(s, IQR / 1.34) n^(-1/5). So the
-    density has exactly the sample mean m and variance s^2 (``mean``, ``var``, population form), as the
-    raw samples and the Gaussian comparison do.
+    The measurements are smoothed by a variance-preserving Gaussian kernel estimate (Jones, 1991):
+    the density of Y = m + (X* - m + h Z) / sqrt(1 + h^2 / s^2), X* a resampled measurement and Z
+    standard normal, i.e. kernels of width h / sqrt(1 + h^2 / s^2) on the points shrunk towards the
+    mean, with Silverman's bandwidth h = 0.9 min(s, IQR / 1.34) n^(-1/5). So the density has exactly
+    the sample mean m and variance s^2 (``mean``, ``var``, population form), as the raw samples and
+    the Gaussian comparison do. :meth:`sample` draws Y by that formula (the smoothed bootstrap), so
+    Monte Carlo samples the same distribution that pdf, cdf and cf describe and the exact method
+    propagates.
     """
 
     def __init__(self, samples: ArrayLike, bandwidth: float | None = None) -> None:
@@ -638,7 +639,9 @@ class Empirical(Distribution):
         return _GAUSS_CUTOFF / self._h  # |ecf| <= 1 times the kernel's Gaussian factor
 
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
-        return rng.choice(self.samples, size=size, replace=True)
+        out = rng.choice(self._centres, size=size, replace=True)  # a shrunk measurement ...
+        out += self._h * rng.standard_normal(size)  # ... plus its kernel's spread
+        return np.asarray(out, dtype=np.float64)
 
     def _cumulants(self) -> tuple[float, float, float, float]:
         # the shrunk points carry kappa3 and kappa4; the normal kernel adds only to kappa2
