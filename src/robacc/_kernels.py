@@ -47,14 +47,22 @@ TINY_ANGLE = 1.0 / 128.0
 
 
 @njit(inline="always", cache=True)
+def _tiny_cos_sin(e):  # pragma: no cover - compiled
+    """(cos e, sin e) for |e| < TINY_ANGLE: 1 - e^2/2! + e^4/4! - e^6/6! and e - e^3/3! + e^5/5!,
+    in Horner form (branch-free, so a loop over a tile of errors vectorizes)."""
+    e2 = e * e
+    return (1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0))),
+            e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0))))  # fmt: skip
+
+
+@njit(inline="always", cache=True)
 def _cos_sin_plus(cn, sn, angle, e):  # pragma: no cover - compiled
     """(cos, sin) of ``angle`` = nominal + e, given cn, sn the cosine and sine of the nominal: by angle
     addition with cos e, sin e from their Taylor series when |e| < SMALL_ANGLE (a parameter error;
     a few multiplications instead of two libm calls), else from libm."""
     e2 = e * e
     if abs(e) < TINY_ANGLE:
-        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
-        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+        ce, se = _tiny_cos_sin(e)
     elif abs(e) < SMALL_ANGLE:
         # Horner forms of e - e^3/3! + ... - e^11/11! and 1 - e^2/2! + ... - e^10/10!
         se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0) * (1.0 - e2 * (1.0 / 42.0)
@@ -232,9 +240,7 @@ def _shifted_tile(cn, sn, nominal, errors, b0, m, col, c_out, s_out):  # pragma:
     largest = 0.0
     for i in range(m):
         e = errors[b0 + i, col]
-        e2 = e * e
-        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
-        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+        ce, se = _tiny_cos_sin(e)
         c_out[i] = cn * ce - sn * se
         s_out[i] = sn * ce + cn * se
         largest = max(largest, abs(e))
@@ -251,9 +257,7 @@ def _shifted_each(cn, sn, base, q, errors, b0, m, j, col, c_out, s_out):  # prag
     largest = 0.0
     for i in range(m):
         e = errors[b0 + i, col]
-        e2 = e * e
-        se = e * (1.0 - e2 * (1.0 / 6.0) * (1.0 - e2 * (1.0 / 20.0)))
-        ce = 1.0 - e2 * 0.5 * (1.0 - e2 * (1.0 / 12.0) * (1.0 - e2 * (1.0 / 30.0)))
+        ce, se = _tiny_cos_sin(e)
         c_out[i] = cn[i] * ce - sn[i] * se
         s_out[i] = sn[i] * ce + cn[i] * se
         largest = max(largest, abs(e))
