@@ -188,8 +188,8 @@ class Accumulator:
         """Central moments mu_0..mu_8 of the samples."""
         return central_moments(self.sums / self.n)
 
-    def moments(self) -> tuple[float, float, float, float]:
-        mu = self.central()
+    def moments(self, mu: FloatArray) -> tuple[float, float, float, float]:
+        """Mean, std, skewness and Pearson kurtosis, given the central moments mu (:meth:`central`)."""
         mean = self.centre + self.sums[0] / self.n
         var = mu[2]
         sd = math.sqrt(max(var, 0.0))
@@ -198,7 +198,8 @@ class Accumulator:
         return mean, sd, mu[3] / sd**3, mu[4] / var**2
 
     def result(self, name: str, points: int) -> ComponentResult:
-        mean, sd, skew, kurt = self.moments()
+        mu = self.central()
+        mean, sd, skew, kurt = self.moments(mu)
         lo, hi = max(self.vmin, mean - 8 * sd), min(self.vmax, mean + 8 * sd)
         if not hi > lo:
             lo, hi = mean - 1e-15, mean + 1e-15
@@ -213,7 +214,7 @@ class Accumulator:
         dx = x[1] - x[0]
         out_edges = np.concatenate([x - dx / 2, [x[-1] + dx / 2]])
         pdf = np.diff(np.interp(out_edges, edges_fine, cdf_fine)) / dx
-        se: dict[str, Any] = {"samples": self.n, **moment_standard_errors(self.central(), self.n),
+        se: dict[str, Any] = {"samples": self.n, **moment_standard_errors(mu, self.n),
                               "histogram_bin": (self.hi - self.lo) / BINS,
                               "outside_histogram": int(self.counts[0] + self.counts[-1])}  # fmt: skip
         return ComponentResult(
