@@ -14,7 +14,7 @@ import numpy as np
 
 from _timing import best_time, machine
 from robacc import models
-from robacc.kinematics import error_jacobian_numpy, fkine_numpy
+from robacc.kinematics._reference import error_jacobian_numpy, fkine_numpy
 
 
 def main() -> None:
@@ -29,13 +29,22 @@ def main() -> None:
     small = slice(0, b // 10)  # the numpy baselines on a tenth of the batch (same per-sample cost)
 
     rows = [
-        ("fkine, nominal table", b / best_time(lambda: robot.fkine(q)),
-         (b // 10) / best_time(lambda: fkine_numpy(robot, q[small]), repeat=3)),
-        ("fkine, 30 parameters perturbed per sample", b / best_time(lambda: robot.fkine(q, params)),
-         (b // 10) / best_time(lambda: fkine_numpy(robot, q[small], params[small]), repeat=3)),
-        ("error_jacobian", b / best_time(lambda: robot.error_jacobian(q)),
-         (b // 10) / best_time(lambda: error_jacobian_numpy(robot, q[small]), repeat=3)),
-    ]  # fmt: skip
+        (
+            "fkine, nominal table",
+            b / best_time(lambda: robot.fkine(q)),
+            (b // 10) / best_time(lambda: fkine_numpy(robot, q[small]), repeat=3),
+        ),
+        (
+            "fkine, 30 parameters perturbed per sample",
+            b / best_time(lambda: robot.fkine(q, params)),
+            (b // 10) / best_time(lambda: fkine_numpy(robot, q[small], params[small]), repeat=3),
+        ),
+        (
+            "error_jacobian",
+            b / best_time(lambda: robot.error_jacobian(q)),
+            (b // 10) / best_time(lambda: error_jacobian_numpy(robot, q[small]), repeat=3),
+        ),
+    ]
     print(f"PUMA 560, batch {b:,}; {machine()}\n")
     print("| operation | robacc (per s) | plain numpy (per s) | ratio |")
     print("|---|---:|---:|---:|")

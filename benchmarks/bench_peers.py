@@ -26,9 +26,9 @@ import numpy as np
 
 from _timing import best_time, machine
 from robacc.distributions import Beta, Distribution, Mirrored, Normal, Triangular, Uniform
+from robacc.io import load_study
 from robacc.propagation.exact import LinearCombination, density
-from robacc.quadrature import configuration_nodes
-from robacc.study import load_study
+from robacc.propagation.quadrature import configuration_nodes
 
 
 def to_openturns(dist: Distribution, weight: float):  # type: ignore[no-untyped-def]
@@ -80,10 +80,14 @@ def main() -> None:
     peak = ours.pdf.max()
     print("\nPUMA 560, fixed pose, 30 mixed parameters: density of dX on 401 points")
     print(f"   robacc exact:          {t_ours * 1e3:8.2f} ms")
-    print(f"   OpenTURNS LinearCombinationDistribution: first PDF {t_first * 1e3:.0f} ms ({t_first / t_ours:.0f}x), "
-          f"cached {t_cached * 1e3:.1f} ms ({t_cached / t_ours:.1f}x)")
-    print(f"   the two as cell averages: largest difference {np.abs(ours.pdf - cells_ot).max() / peak:.1e} of the peak; "
-          f"OpenTURNS' point values differ from its own cell averages by {np.abs(pdf_ot - cells_ot).max() / peak:.1e}")
+    print(
+        f"   OpenTURNS LinearCombinationDistribution: first PDF {t_first * 1e3:.0f} ms ({t_first / t_ours:.0f}x), "
+        f"cached {t_cached * 1e3:.1f} ms ({t_cached / t_ours:.1f}x)"
+    )
+    print(
+        f"   the two as cell averages: largest difference {np.abs(ours.pdf - cells_ot).max() / peak:.1e} of the peak; "
+        f"OpenTURNS' point values differ from its own cell averages by {np.abs(pdf_ot - cells_ot).max() / peak:.1e}"
+    )
 
 
 if __name__ == "__main__":

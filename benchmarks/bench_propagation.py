@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 
 from _timing import best_time, machine
+from robacc.exceptions import AccuracyWarning
+from robacc.io import load_study
+from robacc.model import Study, Workspace
 from robacc.propagation import propagate
-from robacc.propagation.exact import AccuracyWarning
-from robacc.study import Study, load_study
-from robacc.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -51,7 +51,7 @@ def main() -> None:
     # 1. fixed configuration density
     ref = propagate(puma, twin=False, points=401, components=("dX",))["dX"]
     from robacc.propagation.exact import LinearCombination, density
-    from robacc.quadrature import configuration_nodes
+    from robacc.propagation.quadrature import configuration_nodes
 
     nodes = configuration_nodes(puma.workspace)
     jac = puma.robot.error_jacobian(nodes.q)
@@ -96,10 +96,14 @@ def main() -> None:
     r = propagate(arm, twin=False)
     t_default = best_time(lambda: propagate(arm, twin=False), repeat=3)
     worst = max(ks(r[c], reference[c]) for c in xyz)
-    print(f"\n3. thesis 3-DOF, whole workspace, gravity regions (reference: order 48, {reference.info['nodes']} nodes; "
-          f"it moved {ref_change:.1e} from order 32)")
-    print(f"   default rule ({r.info['nodes']} nodes per component at most): dX, dY, dZ in {t_default:.2f} s, "
-          f"worst KS against the reference {worst:.1e}")
+    print(
+        f"\n3. thesis 3-DOF, whole workspace, gravity regions (reference: order 48, {reference.info['nodes']} nodes; "
+        f"it moved {ref_change:.1e} from order 32)"
+    )
+    print(
+        f"   default rule ({r.info['nodes']} nodes per component at most): dX, dY, dZ in {t_default:.2f} s, "
+        f"worst KS against the reference {worst:.1e}"
+    )
     for order in (8, 12, 16):
         t0 = time.perf_counter()
         r_o = propagate(arm, twin=False, order=order)
@@ -112,17 +116,23 @@ def main() -> None:
     rate = n_lin / (time.perf_counter() - t0)
     bound = worst + ref_change  # what the default rule is certainly within
     need = (0.87 / bound) ** 2  # the median KS distance of n samples is 0.87 / sqrt(n)
-    print(f"   first-order Monte Carlo: {rate:.3g} samples/s; KS {bound:.1e} (the default's, plus the reference's "
-          f"own change) needs ~{need:.2g} samples = {need / rate:.1f} s: {need / rate / t_default:.0f}x the default rule")
+    print(
+        f"   first-order Monte Carlo: {rate:.3g} samples/s; KS {bound:.1e} (the default's, plus the reference's "
+        f"own change) needs ~{need:.2g} samples = {need / rate:.1f} s: {need / rate / t_default:.0f}x the default rule"
+    )
 
     # 4. PUMA, random configuration over the joint limits, all 30 parameters
     # (the six components, as the target asks; the envelope over the workspace separately)
     lim = puma.robot.limits
-    whole = Study(puma.robot, Workspace.box(lim), puma.errors, replace(puma.output, envelope=None), puma.units)
+    whole = Study(
+        puma.robot, Workspace.box(lim), puma.errors, replace(puma.output, envelope=None), puma.units
+    )
     t0 = time.perf_counter()
     r = propagate(whole, twin=False)
     t = time.perf_counter() - t0
-    print(f"\n4. PUMA 560, whole workspace, 30 parameters, six components: {t:.2f} s ({r.info['nodes']} QMC nodes)")
+    print(
+        f"\n4. PUMA 560, whole workspace, 30 parameters, six components: {t:.2f} s ({r.info['nodes']} QMC nodes)"
+    )
     with_env = replace(whole, output=puma.output)
     t0 = time.perf_counter()
     with warnings.catch_warnings():
@@ -130,8 +140,10 @@ def main() -> None:
         r = propagate(with_env, twin=False, components=("dX",))
     t = time.perf_counter() - t0
     assert r.envelope is not None
-    print(f"   with the envelope P(|dP| <= 0.5 mm) too (dX only beside it): {t:.2f} s, "
-          f"{r.envelope.probability:.5f} +- {r.envelope.standard_error:.1g}")
+    print(
+        f"   with the envelope P(|dP| <= 0.5 mm) too (dX only beside it): {t:.2f} s, "
+        f"{r.envelope.probability:.5f} +- {r.envelope.standard_error:.1g}"
+    )
 
     # 5. nonlinear Monte Carlo throughput (the median of three runs: this 2-core machine is noisy)
     n_non = 2 * 10**6 if args.quick else 4 * 10**6
@@ -141,12 +153,16 @@ def main() -> None:
         t0 = time.perf_counter()
         propagate(puma, "montecarlo", samples=n_non)
         rates.append(n_non / (time.perf_counter() - t0))
-    print(f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
-          f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})")
+    print(
+        f"\n5. nonlinear Monte Carlo, PUMA 560, 30 parameters, {n_non:.0e} samples: median {np.median(rates):.3g} "
+        f"samples/s (runs {', '.join(f'{x:.3g}' for x in rates)})"
+    )
     t0 = time.perf_counter()
     propagate(whole, "montecarlo", samples=n_non)
-    print(f"   over the whole workspace (section 4's study, every joint moving): {n_non / (time.perf_counter() - t0):.3g} "
-          "samples/s")
+    print(
+        f"   over the whole workspace (section 4's study, every joint moving): {n_non / (time.perf_counter() - t0):.3g} "
+        "samples/s"
+    )
     from robacc.propagation.montecarlo import BLOCK, evaluator, pose_errors_numpy, sample_block
 
     # the baseline: the same Monte Carlo in plain numpy, each error drawn by its distribution's own
@@ -161,17 +177,23 @@ def main() -> None:
         pose_errors_numpy(puma.robot, puma.workspace, q_p, e_p)
 
     plain = BLOCK / best_time(plain_block, repeat=3)
-    print(f"   plain numpy Monte Carlo (numpy's samplers, batched numpy fkine): {plain:.3g} samples/s; "
-          f"robacc {np.median(rates) / plain:.0f}x")
+    print(
+        f"   plain numpy Monte Carlo (numpy's samplers, batched numpy fkine): {plain:.3g} samples/s; "
+        f"robacc {np.median(rates) / plain:.0f}x"
+    )
     # where a block's time goes, one thread (the run above uses two, each drawing and evaluating)
 
     evaluate = evaluator(puma.robot, puma.workspace, False)
     q, e = sample_block(puma.workspace, puma.errors, np.random.default_rng(0), BLOCK)
-    t_draw = best_time(lambda: sample_block(puma.workspace, puma.errors, np.random.Generator(np.random.SFC64(1)), BLOCK),
-                       repeat=5)  # fmt: skip
+    t_draw = best_time(
+        lambda: sample_block(puma.workspace, puma.errors, np.random.Generator(np.random.SFC64(1)), BLOCK),
+        repeat=5,
+    )
     t_eval = best_time(lambda: evaluate(q, e), repeat=5)
-    print(f"   one block of {BLOCK} on one core: drawing the 30 errors {t_draw * 1e3:.1f} ms, the kinematics "
-          f"{t_eval * 1e3:.1f} ms; two cores at best: {2 * BLOCK / (t_draw + t_eval):.3g} samples/s")
+    print(
+        f"   one block of {BLOCK} on one core: drawing the 30 errors {t_draw * 1e3:.1f} ms, the kinematics "
+        f"{t_eval * 1e3:.1f} ms; two cores at best: {2 * BLOCK / (t_draw + t_eval):.3g} samples/s"
+    )
 
 
 if __name__ == "__main__":

@@ -28,10 +28,8 @@ import numpy as np
 from _timing import best_time, machine
 from robacc import distributions as D
 from robacc import models
-from robacc.errors import ErrorModel
+from robacc.model import ErrorModel, Output, Study, Workspace
 from robacc.propagation import propagate
-from robacc.study import Output, Study
-from robacc.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parent.parent
 DEG = math.pi / 180
@@ -64,11 +62,21 @@ def chains(sizes: list[int]) -> list[dict[str, float]]:
         t0 = time.perf_counter()
         propagate(study, "montecarlo", samples=1_000_000, seed=0)
         t_mc = time.perf_counter() - t0
-        rows.append({"links": n, "parameters": 5 * n, "jacobian_1e4_s": t_jac, "exact_dX_s": t_exact,
-                     "mc_1e6_s": t_mc})  # fmt: skip
-        print(f"  {n:>3} links ({5 * n:>3} parameters): Jacobian x1e4 {t_jac * 1e3:7.1f} ms "
-              f"({t_jac / n * 1e3:.2f} ms/link), exact dX {t_exact * 1e3:7.1f} ms ({t_exact / n * 1e3:.2f} ms/link), "
-              f"Monte Carlo 1e6 {t_mc:5.2f} s ({t_mc / n * 1e3:.0f} ms/link)", flush=True)  # fmt: skip
+        rows.append(
+            {
+                "links": n,
+                "parameters": 5 * n,
+                "jacobian_1e4_s": t_jac,
+                "exact_dX_s": t_exact,
+                "mc_1e6_s": t_mc,
+            }
+        )
+        print(
+            f"  {n:>3} links ({5 * n:>3} parameters): Jacobian x1e4 {t_jac * 1e3:7.1f} ms "
+            f"({t_jac / n * 1e3:.2f} ms/link), exact dX {t_exact * 1e3:7.1f} ms ({t_exact / n * 1e3:.2f} ms/link), "
+            f"Monte Carlo 1e6 {t_mc:5.2f} s ({t_mc / n * 1e3:.0f} ms/link)",
+            flush=True,
+        )
     return rows
 
 
@@ -78,7 +86,9 @@ def seven_dof() -> float:
     t0 = time.perf_counter()
     r = propagate(study, twin=False)
     dt = time.perf_counter() - t0
-    print(f"  panda, 35 parameters, 7 random joints, six components: {dt:.2f} s ({r.info['rule']})", flush=True)
+    print(
+        f"  panda, 35 parameters, 7 random joints, six components: {dt:.2f} s ({r.info['rule']})", flush=True
+    )
     return dt
 
 
@@ -86,7 +96,7 @@ CHILD = """
 import sys, time
 from importlib.resources import files
 from robacc.propagation import propagate
-from robacc.study import load_study
+from robacc.io import load_study
 s = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
 t0 = time.perf_counter()
 r = propagate(s, "montecarlo", samples=int(sys.argv[1]), seed=0)
@@ -99,11 +109,15 @@ print(time.perf_counter() - t0, hwm, r.info["samples"])
 def monte_carlo(sizes: list[int]) -> list[dict[str, float]]:
     rows = []
     for n in sizes:
-        out = subprocess.run([sys.executable, "-c", CHILD, str(n)], capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, "-c", CHILD, str(n)], capture_output=True, text=True, check=True
+        )
         seconds, rss, done = (float(v) for v in out.stdout.split())
         rows.append({"samples": n, "seconds": seconds, "peak_rss_mb": rss, "rate": n / seconds})
-        print(f"  {n:>11,} samples: {seconds:7.1f} s ({n / seconds / 1e6:.2f}e6/s), peak RSS {rss:6.0f} MB",
-              flush=True)  # fmt: skip
+        print(
+            f"  {n:>11,} samples: {seconds:7.1f} s ({n / seconds / 1e6:.2f}e6/s), peak RSS {rss:6.0f} MB",
+            flush=True,
+        )
         assert int(done) == n
     return rows
 

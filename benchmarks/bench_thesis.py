@@ -31,11 +31,24 @@ def main() -> None:
     warnings.simplefilter("ignore")
     print(machine())
     cases = [
-        ("fig4_9", 4, "vertical", "dY", lambda y, n: bf.one_dof(y, "dY", (75, 90), n=n), (4000, 16000, 64000)),
+        (
+            "fig4_9",
+            4,
+            "vertical",
+            "dY",
+            lambda y, n: bf.one_dof(y, "dY", (75, 90), n=n),
+            (4000, 16000, 64000),
+        ),
         ("fig5_9", 5, "inclined", "dY", lambda y, n: bf.two_dof_dy(y, (15, 75), n_q=n, n_e=n), (40, 80, 160)),
-        ("fig6_dZ_inclined", 6, "inclined", "dZ",
-         lambda y, n: bf.three_dof_dz(y, (15, 75), n_q=n, n_e=max(20, n // 2)), (50, 100, 200)),
-    ]  # fmt: skip
+        (
+            "fig6_dZ_inclined",
+            6,
+            "inclined",
+            "dZ",
+            lambda y, n: bf.three_dof_dz(y, (15, 75), n_q=n, n_e=max(20, n // 2)),
+            (50, 100, 200),
+        ),
+    ]
     print("| figure | method | resolution | time [s] | max error / peak |")
     print("|---|---|---|---|---|")
     for name, chapter, domain, comp, brute, resolutions in cases:
@@ -49,14 +62,18 @@ def main() -> None:
         peak = mixed.pdf.max()
         keep = np.abs(x - x.mean()) > 0.1 * (x[-1] - x[0])  # away from the singular point at 0
         keep[[0, -1]] = False
-        print(f"| {name} | robacc exact (all {len(res)} components, mixed and normal) | 401 points | {t_robacc:.2f} | "
-              f"{mixed.error['truncation'] / peak:.1e} (truncation estimate) |")
+        print(
+            f"| {name} | robacc exact (all {len(res)} components, mixed and normal) | 401 points | {t_robacc:.2f} | "
+            f"{mixed.error['truncation'] / peak:.1e} (truncation estimate) |"
+        )
         for n in resolutions:
             t0 = time.perf_counter()
             vals = np.array([brute(y, n) for y in x[keep]])
             t_b = time.perf_counter() - t0
             err = float(np.abs(vals - ref[keep]).max() / peak)
-            print(f"| {name} | brute force, {comp} only, mixed only | {n} | {t_b:.2f} | {err:.1e} |", flush=True)
+            print(
+                f"| {name} | brute force, {comp} only, mixed only | {n} | {t_b:.2f} | {err:.1e} |", flush=True
+            )
 
 
 if __name__ == "__main__":

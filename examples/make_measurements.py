@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from robacc import models
-from robacc.errors import parameter_label
+from robacc.model import parameter_label
 
 
 def main() -> None:
@@ -34,7 +34,9 @@ def main() -> None:
     lines = ["parameter,error"]
     for k, v in enumerate(e.ravel()):
         name = parameter_label(k)
-        lines.append(f"{name},{1000 * v if name[0] in 'da' and not name.startswith('alpha') else np.degrees(v):.10g}")
+        lines.append(
+            f"{name},{1000 * v if name[0] in 'da' and not name.startswith('alpha') else np.degrees(v):.10g}"
+        )
     (here / "puma560_true_errors.csv").write_text("\n".join(lines) + "\n")
 
 

@@ -11,12 +11,10 @@ import pytest
 
 from robacc import models
 from robacc.distributions import Beta, Fixed, Mirrored, Normal, Uniform
-from robacc.errors import ErrorModel, Region, Regions
 from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
+from robacc.model import ErrorModel, Region, Regions, Study, Workspace
 from robacc.propagation import propagate
-from robacc.study import Study
-from robacc.workspace import Workspace
 
 PUMA = models.get("puma560")
 DEG = math.pi / 180
@@ -26,25 +24,37 @@ def _cases() -> dict[str, Study]:
     q0 = PUMA.configurations["nominal"]
     singular = np.array([0.0, 90 * DEG, -90 * DEG, 0.0, 0.0, 0.0])  # the PUMA stretched straight up
     b = Beta(2, 10, -0.5 * DEG, 0.5 * DEG)
-    grav = Regions((1,), (Region(-math.pi, -math.pi / 2, Mirrored(b)), Region(-math.pi / 2, math.pi / 2, b),
-                          Region(math.pi / 2, math.pi, Mirrored(b))))  # fmt: skip
+    grav = Regions(
+        (1,),
+        (
+            Region(-math.pi, -math.pi / 2, Mirrored(b)),
+            Region(-math.pi / 2, math.pi / 2, b),
+            Region(math.pi / 2, math.pi, Mirrored(b)),
+        ),
+    )
     named = ErrorModel.from_names
     fixed, box = Workspace.fixed, Workspace.box
     wrap = box([[0, 0], [170 * DEG, 190 * DEG], [0, 0], [0, 0], [0, 0], [0, 0]])
     return {
         "singular configuration": Study(
-            PUMA, fixed(singular), named(6, {"theta2": b, "a2": Normal(1e-4), "d4": Uniform(-1e-4, 1e-4)})),
+            PUMA, fixed(singular), named(6, {"theta2": b, "a2": Normal(1e-4), "d4": Uniform(-1e-4, 1e-4)})
+        ),
         "zero in some components": Study(PUMA, fixed(q0), named(6, {"d1": Normal(1e-4)})),
         "one dominant term": Study(
-            PUMA, fixed(q0), named(6, {"theta1": Uniform(-DEG, DEG), "a2": Normal(1e-9), "d3": Normal(1e-9)})),
+            PUMA, fixed(q0), named(6, {"theta1": Uniform(-DEG, DEG), "a2": Normal(1e-9), "d3": Normal(1e-9)})
+        ),
         "scales 1e-9 to 1e3 in one study": Study(
-            PUMA, fixed(q0), named(6, {"a2": Normal(1e-9), "d3": Uniform(-1e-3, 1e-3), "a3": Normal(1e3)})),
+            PUMA, fixed(q0), named(6, {"a2": Normal(1e-9), "d3": Uniform(-1e-3, 1e-3), "a3": Normal(1e3)})
+        ),
         "bounded and unbounded together": Study(
-            PUMA, fixed(q0), named(6, {"theta2": b, "d3": Normal(5e-5), "theta3": Uniform(-1e-3, 1e-3)})),
+            PUMA, fixed(q0), named(6, {"theta2": b, "d3": Normal(5e-5), "theta3": Uniform(-1e-3, 1e-3)})
+        ),
         "mirrored beta at the 180 deg wrap": Study(PUMA, wrap, ErrorModel(6, {5: grav, 7: Normal(5e-5)})),
-        "configuration on a region boundary": Study(PUMA, fixed([0, math.pi / 2, 0, 0, 0, 0]), ErrorModel(6, {5: grav})),
+        "configuration on a region boundary": Study(
+            PUMA, fixed([0, math.pi / 2, 0, 0, 0, 0]), ErrorModel(6, {5: grav})
+        ),
         "fixed and random errors": Study(PUMA, fixed(q0), named(6, {"a2": Fixed(1e-4), "d3": Normal(1e-4)})),
-    }  # fmt: skip
+    }
 
 
 CASES = _cases()
@@ -89,10 +99,13 @@ def test_nan_and_inf_are_refused(bad: float) -> None:
     for build in (lambda: Normal(bad), lambda: Uniform(0, bad), lambda: Beta(2, 3, bad, 1.0)):
         with pytest.raises(InputError, match="finite"):
             build()
-    from robacc.study import study_from_dict
+    from robacc.io import study_from_dict
 
-    data = {"robot": {"model": "puma560"}, "configuration": {"q": [0, 45, bad, 0, 45, 0]},
-            "errors": {"a": {"dist": "normal", "sigma": 0.1}}}  # fmt: skip
+    data = {
+        "robot": {"model": "puma560"},
+        "configuration": {"q": [0, 45, bad, 0, 45, 0]},
+        "errors": {"a": {"dist": "normal", "sigma": 0.1}},
+    }
     with pytest.raises(InputError, match="finite") as info:
         study_from_dict(data, "s.toml")
     assert str(info.value).startswith("s.toml: configuration.q")

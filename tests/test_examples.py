@@ -13,15 +13,17 @@ import numpy as np
 import pytest
 
 from robacc import models
+from robacc.io import load_study
 from robacc.propagation import propagate
-from robacc.study import load_study
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.name)
 def test_every_example_study_is_read(path):
-    run = subprocess.run([sys.executable, "-m", "robacc.cli", "check", str(path)], capture_output=True, text=True)
+    run = subprocess.run(
+        [sys.executable, "-m", "robacc.cli", "check", str(path)], capture_output=True, text=True
+    )
     assert run.returncode == 0, run.stderr
     assert run.stdout.startswith(f"{path}: ok")
 
@@ -31,8 +33,22 @@ def test_the_urdf_example_is_the_ur5_and_runs(tmp_path):
     ur5 = models.get("ur5")
     q = np.random.default_rng(0).uniform(-3, 3, size=(50, 6))
     np.testing.assert_allclose(s.robot.fkine(q), ur5.fkine(q), atol=1e-12)
-    run = subprocess.run([sys.executable, "-m", "robacc.cli", "run", str(EXAMPLES / "ur5_urdf_placements.toml"),
-                          "--out", str(tmp_path), "--check", "200000", "--quiet"], capture_output=True, text=True)  # fmt: skip
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "robacc.cli",
+            "run",
+            str(EXAMPLES / "ur5_urdf_placements.toml"),
+            "--out",
+            str(tmp_path),
+            "--check",
+            "200000",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert run.returncode == 0, run.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert set(summary["components"]) == {"dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"}

@@ -19,15 +19,46 @@ from typing import Any
 import pytest
 
 from robacc.exceptions import InputError
-from robacc.study import load_study, study_from_dict
+from robacc.io import load_study, study_from_dict
 
 SPEC = Path(__file__).parent / "fixtures" / "spec"
 STUDIES = [p for p in sorted(SPEC.glob("*.toml")) if p.name != "myarm.toml"]
 
 #: values a careless user (or a broken tool) might put anywhere
-ODD = [None, True, -1, 0, 1, 2, 3, 1e308, -1e308, 1e-320, math.nan, math.inf, -math.inf, 10**30, "", "x",
-       "nominal", "deg", "beta", [], [1], [1, 2], [[1, 2]], [[-90, 90]] * 3, {}, {"dist": "normal"},
-       {"dist": "uniform", "lo": 1, "hi": 0}, "\u00e9\u0000", -0.0, 7.5, [None], {"from": 0}]  # fmt: skip
+ODD = [
+    None,
+    True,
+    -1,
+    0,
+    1,
+    2,
+    3,
+    1e308,
+    -1e308,
+    1e-320,
+    math.nan,
+    math.inf,
+    -math.inf,
+    10**30,
+    "",
+    "x",
+    "nominal",
+    "deg",
+    "beta",
+    [],
+    [1],
+    [1, 2],
+    [[1, 2]],
+    [[-90, 90]] * 3,
+    {},
+    {"dist": "normal"},
+    {"dist": "uniform", "lo": 1, "hi": 0},
+    "\u00e9\u0000",
+    -0.0,
+    7.5,
+    [None],
+    {"from": 0},
+]
 
 
 def _paths(obj: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
@@ -69,7 +100,10 @@ def mutate(data: dict[str, Any], rng: random.Random) -> dict[str, Any]:
             elif op == 3:
                 other = rng.choice(paths)
                 op_parent = _get_parent(d, other)
-                parent[key], op_parent[other[-1]] = copy.deepcopy(op_parent[other[-1]]), copy.deepcopy(parent[key])
+                parent[key], op_parent[other[-1]] = (
+                    copy.deepcopy(op_parent[other[-1]]),
+                    copy.deepcopy(parent[key]),
+                )
             elif isinstance(parent, dict):
                 parent[rng.choice(["colour", "sigmaa", "Dist", "q "])] = 1
         except (KeyError, IndexError, TypeError):
@@ -133,8 +167,12 @@ def test_check_command_exits_2_without_a_traceback(tmp_path: Path) -> None:
             continue
         path = tmp_path / f"bad{done}.toml"
         path.write_text(_dumps(bad))
-        r = subprocess.run([sys.executable, "-m", "robacc.cli", "check", str(path)], capture_output=True, text=True,
-                           check=False)  # fmt: skip
+        r = subprocess.run(
+            [sys.executable, "-m", "robacc.cli", "check", str(path)],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
         if "could not be written" in r.stderr:
             continue
         assert r.returncode == 2, r.stderr
@@ -180,13 +218,44 @@ if __name__ == "__main__":  # a longer run: python tests/test_fuzz.py 200000
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-_numbers = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**20, 10**20),
-                     st.sampled_from([0, 1, -1, 0.5, 90, 180, 1e-12, 1e300]))  # fmt: skip
+_numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(-(10**20), 10**20),
+    st.sampled_from([0, 1, -1, 0.5, 90, 180, 1e-12, 1e300]),
+)
 _values = st.one_of(_numbers, st.text(max_size=6), st.booleans(), st.lists(_numbers, max_size=4))
-_FAMILIES = ["normal", "uniform", "beta", "triangular", "fixed", "empirical", "tabulated", "mixture", "regions",
-             "gamma", ""]  # fmt: skip
-_KEYS = ["sigma", "mean", "lo", "hi", "r", "s", "mode", "value", "samples", "x", "density", "weights", "of", "by",
-         "region", "bandwidth", "mirror"]  # fmt: skip
+_FAMILIES = [
+    "normal",
+    "uniform",
+    "beta",
+    "triangular",
+    "fixed",
+    "empirical",
+    "tabulated",
+    "mixture",
+    "regions",
+    "gamma",
+    "",
+]
+_KEYS = [
+    "sigma",
+    "mean",
+    "lo",
+    "hi",
+    "r",
+    "s",
+    "mode",
+    "value",
+    "samples",
+    "x",
+    "density",
+    "weights",
+    "of",
+    "by",
+    "region",
+    "bandwidth",
+    "mirror",
+]
 
 
 @st.composite
@@ -206,22 +275,41 @@ def _distribution(draw: Any, depth: int = 0) -> dict[str, Any]:
 def _study(draw: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if draw(st.booleans()):
-        out["units"] = {"length": draw(st.sampled_from(["m", "mm", "in"])),
-                        "angle": draw(st.sampled_from(["deg", "rad", "grad"]))}  # fmt: skip
+        out["units"] = {
+            "length": draw(st.sampled_from(["m", "mm", "in"])),
+            "angle": draw(st.sampled_from(["deg", "rad", "grad"])),
+        }
     if draw(st.booleans()):
-        out["robot"] = {"model": draw(st.sampled_from(["puma560", "thesis1dof", "thesis3dof", "panda", "nope"]))}
+        out["robot"] = {
+            "model": draw(st.sampled_from(["puma560", "thesis1dof", "thesis3dof", "panda", "nope"]))
+        }
     else:
         n = draw(st.integers(0, 3))
-        out["robot"] = {"link": [{k: draw(_values if draw(st.integers(0, 9)) == 0 else _numbers)
-                                  for k in draw(st.lists(st.sampled_from(["theta", "d", "a", "alpha", "beta", "joint",
-                                                                          "limits"]), max_size=5, unique=True))}
-                                 for _ in range(n)]}  # fmt: skip
+        out["robot"] = {
+            "link": [
+                {
+                    k: draw(_values if draw(st.integers(0, 9)) == 0 else _numbers)
+                    for k in draw(
+                        st.lists(
+                            st.sampled_from(["theta", "d", "a", "alpha", "beta", "joint", "limits"]),
+                            max_size=5,
+                            unique=True,
+                        )
+                    )
+                }
+                for _ in range(n)
+            ]
+        }
     if draw(st.booleans()):
         out["configuration"] = {"q": draw(st.lists(_numbers, max_size=7))}
     else:
-        out["configuration"] = {"ranges": draw(st.lists(st.lists(_numbers, min_size=2, max_size=2), max_size=7))}
+        out["configuration"] = {
+            "ranges": draw(st.lists(st.lists(_numbers, min_size=2, max_size=2), max_size=7))
+        }
     errors: dict[str, Any] = {}
-    for name in draw(st.lists(st.sampled_from(["theta", "d", "a", "alpha", "beta", "x", "link"]), max_size=3, unique=True)):
+    for name in draw(
+        st.lists(st.sampled_from(["theta", "d", "a", "alpha", "beta", "x", "link"]), max_size=3, unique=True)
+    ):
         errors[name] = {"2": {"a": draw(_distribution())}} if name == "link" else draw(_distribution())
     out["errors"] = errors
     if draw(st.booleans()):
@@ -247,8 +335,24 @@ def _mutate_xml(text: str, rng: random.Random) -> str:
         attrs = list(re.finditer(r'(\w+)="([^"]*)"', out))
         if op == 0 and attrs:  # an attribute's value replaced
             m = rng.choice(attrs)
-            bad = rng.choice(["nan", "inf", "1e400", "abc", "", "1 2", "0 0 0 0", "-1e308 0 0", "revolute", "fixed",
-                              "planar", "floating", "base_link", "link1"])  # fmt: skip
+            bad = rng.choice(
+                [
+                    "nan",
+                    "inf",
+                    "1e400",
+                    "abc",
+                    "",
+                    "1 2",
+                    "0 0 0 0",
+                    "-1e308 0 0",
+                    "revolute",
+                    "fixed",
+                    "planar",
+                    "floating",
+                    "base_link",
+                    "link1",
+                ]
+            )
             out = out[: m.start(2)] + bad + out[m.end(2) :]
         elif op == 1 and attrs:  # an attribute dropped
             m = rng.choice(attrs)
@@ -271,7 +375,7 @@ def _mutate_xml(text: str, rng: random.Random) -> str:
 @pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_mutated_urdf_files_fail_cleanly(tmp_path: Path) -> None:
     from robacc import models
-    from robacc.urdf import load_urdf, robot_to_urdf
+    from robacc.io.urdf import load_urdf, robot_to_urdf
 
     rng = random.Random(5)
     texts = [robot_to_urdf(models.get(name)) for name in ("puma560", "panda", "stanford", "thesis2dof")]

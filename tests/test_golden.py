@@ -6,6 +6,7 @@ left out of the comparison, since it is not a result."""
 
 from __future__ import annotations
 
+import difflib
 import json
 import os
 from pathlib import Path
@@ -19,7 +20,11 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).resolve().parent / "golden"
 STUDIES = sorted(
     p
-    for p in [*ROOT.glob("examples/*.toml"), *ROOT.glob("src/robacc/studies/*.toml"), *ROOT.glob("tests/fixtures/spec/*.toml")]
+    for p in [
+        *ROOT.glob("examples/*.toml"),
+        *ROOT.glob("src/robacc/studies/*.toml"),
+        *ROOT.glob("tests/fixtures/spec/*.toml"),
+    ]
     if "[errors" in p.read_text()  # a study, not a robot file
 )
 WRITE = os.environ.get("ROBACC_WRITE_GOLDEN") == "1"
@@ -45,8 +50,9 @@ def _outputs(study: Path, tmp: Path) -> dict[str, str]:
     r = runner.invoke(main, ["summary", str(study), "--json"], catch_exceptions=False)
     assert r.exit_code == 0, r.output
     out["summary.json"] = _without_timings(r.stdout)
-    r = runner.invoke(main, ["pdf", str(study), "--component", "dX", "--out", str(tmp / "pdf.csv")],
-                      catch_exceptions=False)  # fmt: skip
+    r = runner.invoke(
+        main, ["pdf", str(study), "--component", "dX", "--out", str(tmp / "pdf.csv")], catch_exceptions=False
+    )
     assert r.exit_code == 0, r.output
     out["pdf-dX.csv"] = (tmp / "pdf.csv").read_text()
     r = runner.invoke(main, ["run", str(study), "--out", str(tmp / "run"), "--quiet"], catch_exceptions=False)
@@ -70,4 +76,7 @@ def test_cli_outputs_are_byte_identical_to_the_golden_files(study, tmp_path):
     stored = sorted(p.name for p in folder.iterdir())
     assert sorted(outputs) == stored
     for name, text in outputs.items():
-        assert text == (folder / name).read_text(), f"{folder.name}/{name} differs from the golden file"
+        golden = (folder / name).read_text()
+        if text != golden:
+            diff = difflib.unified_diff(golden.splitlines(), text.splitlines(), "golden", "now", n=0, lineterm="")
+            pytest.fail(f"{folder.name}/{name} differs from the golden file:\n" + "\n".join(list(diff)[:12]))

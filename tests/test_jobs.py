@@ -17,9 +17,9 @@ import pytest
 
 from robacc.analysis.pointwise import grid_configurations, pointwise
 from robacc.exceptions import InputError
+from robacc.io import load_study
 from robacc.jobs import PARTIAL, ChunkStore
 from robacc.propagation import propagate
-from robacc.study import load_study
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 PUMA = EXAMPLES / "puma560_workspace.toml"
@@ -28,8 +28,10 @@ DEMO = Path(__file__).resolve().parents[1] / "src" / "robacc" / "studies" / "pum
 
 
 def _mc_numbers(result):
-    return {c: (r.mean, r.std, r.skewness, r.kurtosis, r.pdf.tobytes(), r.cdf_edges.tobytes())
-            for c, r in result.components.items()}  # fmt: skip
+    return {
+        c: (r.mean, r.std, r.skewness, r.kurtosis, r.pdf.tobytes(), r.cdf_edges.tobytes())
+        for c, r in result.components.items()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -37,8 +39,12 @@ def cluster():
     """A LocalCluster of two worker processes, as a user would start one."""
     import distributed
 
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as lc, distributed.Client(lc) as client:  # fmt: skip
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as lc,
+        distributed.Client(lc) as client,
+    ):
         yield client
 
 
@@ -73,23 +79,49 @@ def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
 def test_cli_scheduler_address(cluster, tmp_path):
     address = cluster.scheduler.address
     ref = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet")
-    run = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "b"), "--quiet",
-                  "--scheduler", address, "--chunk", "2")  # fmt: skip
+    run = _robacc(
+        "map",
+        str(PUMA),
+        "--over",
+        "q2",
+        "--steps",
+        "5",
+        "--out",
+        str(tmp_path / "b"),
+        "--quiet",
+        "--scheduler",
+        address,
+        "--chunk",
+        "2",
+    )
     assert ref.returncode == run.returncode == 0, run.stderr
     assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
-    bad = _robacc("map", str(PUMA), "--over", "q2", "--steps", "3", "--out", str(tmp_path / "c"), "--quiet",
-                  "--scheduler", "tcp://127.0.0.1:9")  # fmt: skip
+    bad = _robacc(
+        "map",
+        str(PUMA),
+        "--over",
+        "q2",
+        "--steps",
+        "3",
+        "--out",
+        str(tmp_path / "c"),
+        "--quiet",
+        "--scheduler",
+        "tcp://127.0.0.1:9",
+    )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
 
 
 def _robacc(*args: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "robacc.cli", *args], capture_output=True, text=True,
-                          timeout=600, **kw)  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "robacc.cli", *args], capture_output=True, text=True, timeout=600, **kw
+    )
 
 
 def _start(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "robacc.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-m", "robacc.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
 
 
 def _wait_for_chunks(proc: subprocess.Popen, folder: Path, count: int, timeout: float = 300) -> int:
@@ -99,7 +131,9 @@ def _wait_for_chunks(proc: subprocess.Popen, folder: Path, count: int, timeout: 
         if found >= count:
             return found
         if proc.poll() is not None:
-            raise AssertionError(f"finished before {count} chunks: {proc.stderr.read() if proc.stderr else ''}")
+            raise AssertionError(
+                f"finished before {count} chunks: {proc.stderr.read() if proc.stderr else ''}"
+            )
         time.sleep(0.02)
     proc.kill()
     raise AssertionError("no chunks appeared")
@@ -210,7 +244,7 @@ def test_sigterm_during_the_exact_part_leaves_no_summary(tmp_path):
 def test_a_signal_during_a_write_waits_for_the_write(tmp_path):
     """Ctrl-C or SIGTERM in the middle of saving a chunk is held until the chunk is whole (a signal
     inside zipfile could otherwise surface as another error and hide the interruption)."""
-    from robacc.report.files import interrupts_deferred
+    from robacc._files import interrupts_deferred
 
     store = ChunkStore(tmp_path, "x", {"job": "x"}, resume=False)
     with pytest.raises(KeyboardInterrupt), interrupts_deferred():

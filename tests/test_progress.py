@@ -7,21 +7,33 @@ import sys
 from importlib.resources import files
 from pathlib import Path
 
+from robacc.io import load_study
 from robacc.progress import Bar, progress
 from robacc.propagation import propagate
-from robacc.study import load_study
 
 PUMA = str(files("robacc") / "studies" / "puma560_mixed.toml")
 
 
 def test_monte_carlo_reports_every_sample() -> None:
     seen: list[int] = []
-    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append,
-              chunk_blocks=1)  # fmt: skip
+    propagate(
+        load_study(PUMA),
+        "montecarlo",
+        samples=150_000,
+        components=("dX",),
+        progress=seen.append,
+        chunk_blocks=1,
+    )
     assert seen == [65_536, 65_536, 150_000 - 2 * 65_536]  # one call per chunk, here one block of 65,536
     seen.clear()
-    propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append,
-              chunk_blocks=16)  # fmt: skip
+    propagate(
+        load_study(PUMA),
+        "montecarlo",
+        samples=150_000,
+        components=("dX",),
+        progress=seen.append,
+        chunk_blocks=16,
+    )
     assert seen == [150_000]  # one chunk of 16 blocks
     seen.clear()
     propagate(load_study(PUMA), "montecarlo", samples=150_000, components=("dX",), progress=seen.append)

@@ -13,11 +13,9 @@ import pytest
 
 from robacc import distributions as D
 from robacc import models
-from robacc.errors import ErrorModel
-from robacc.kinematics import error_jacobian_numpy
+from robacc.kinematics._reference import error_jacobian_numpy
+from robacc.model import ErrorModel, Output, Study, Workspace
 from robacc.propagation import propagate
-from robacc.study import Output, Study
-from robacc.workspace import Workspace
 
 DEG = math.pi / 180
 SAMPLES = 200_000
@@ -26,8 +24,13 @@ KS_BAND = 1.95 / math.sqrt(SAMPLES)  # 99.9% Kolmogorov-Smirnov band
 
 def mixed(n: int) -> ErrorModel:
     """All 5n parameters wrong, five families cycling (bounded and unbounded together)."""
-    fams = [lambda: D.Uniform(-0.01 * DEG, 0.01 * DEG), lambda: D.Normal(2e-5), lambda: D.Beta(2, 3, -2e-5, 3e-5),
-            lambda: D.Triangular(-0.005 * DEG, 0.001 * DEG, 0.005 * DEG), lambda: D.Normal(0.003 * DEG)]  # fmt: skip
+    fams = [
+        lambda: D.Uniform(-0.01 * DEG, 0.01 * DEG),
+        lambda: D.Normal(2e-5),
+        lambda: D.Beta(2, 3, -2e-5, 3e-5),
+        lambda: D.Triangular(-0.005 * DEG, 0.001 * DEG, 0.005 * DEG),
+        lambda: D.Normal(0.003 * DEG),
+    ]
     return ErrorModel(n, {k: fams[(k + k // 5) % 5]() for k in range(5 * n)})
 
 
@@ -46,7 +49,9 @@ def test_a_fifty_link_chain():
     for c in ("dX", "deltaZ"):
         assert exact[c].error["converged"]
         assert _ks(exact[c], mc[c]) < KS_BAND, c
-        assert abs(float(np.sum(np.diff(exact[c].cdf_edges))) - 1.0) < 1e-9  # the fine lattice holds all the mass
+        assert (
+            abs(float(np.sum(np.diff(exact[c].cdf_edges))) - 1.0) < 1e-9
+        )  # the fine lattice holds all the mass
 
 
 def test_a_seven_joint_arm_over_its_workspace():
@@ -63,7 +68,7 @@ CHILD = """
 import sys
 from importlib.resources import files
 from robacc.propagation import propagate
-from robacc.study import load_study
+from robacc.io import load_study
 s = load_study(str(files("robacc") / "studies" / "puma560_mixed.toml"))
 propagate(s, "montecarlo", samples=int(sys.argv[1]), seed=0, linear=sys.argv[2] == "1", chunk_blocks=1)
 # VmHWM: this process's own peak resident memory (ru_maxrss would include the parent's at fork)
@@ -75,7 +80,11 @@ print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.st
 def test_monte_carlo_memory_does_not_grow_with_the_samples(linear):
     peak = {}
     for n in (1_000_000, 6_000_000):  # from 1e6 on, the blocks in flight are at their steady state
-        out = subprocess.run([sys.executable, "-c", CHILD, str(n), "1" if linear else "0"], capture_output=True,
-                             text=True, check=True)  # fmt: skip
+        out = subprocess.run(
+            [sys.executable, "-c", CHILD, str(n), "1" if linear else "0"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         peak[n] = float(out.stdout.split()[-1])
     assert peak[6_000_000] - peak[1_000_000] < 25, peak  # MB: 6x the samples, the same blocks in memory

@@ -62,8 +62,18 @@ def test_figure_order_follows_the_thesis() -> None:
 
 
 #: figures whose density has an integrable singularity at 0 (a coefficient passes through zero)
-SINGULAR = {"fig4_3", "fig4_6", "fig4_9", "fig4_10", "fig5_10", "fig5_11", "fig5_6", "fig5_7",
-            "fig6_dZ_vertical", "fig6_dZ_whole"}  # fmt: skip
+SINGULAR = {
+    "fig4_3",
+    "fig4_6",
+    "fig4_9",
+    "fig4_10",
+    "fig5_10",
+    "fig5_11",
+    "fig5_6",
+    "fig5_7",
+    "fig6_dZ_vertical",
+    "fig6_dZ_whole",
+}
 
 
 def _points(x: np.ndarray, name: str) -> np.ndarray:
@@ -80,10 +90,14 @@ def test_chapter4_against_the_ported_program_b2(out: Path, fig: thesis.Figure) -
     x, mixed = d[:, 0], d[:, 1]
     peak = mixed.max()
     for i in _points(x, fig.name):
-        assert bf.one_dof(x[i], fig.component, thesis.DOMAINS[fig.domain]) == pytest.approx(mixed[i], abs=1e-3 * peak)
+        assert bf.one_dof(x[i], fig.component, thesis.DOMAINS[fig.domain]) == pytest.approx(
+            mixed[i], abs=1e-3 * peak
+        )
 
 
-@pytest.mark.parametrize("name", ["fig5_8", "fig5_9", "fig5_10", "fig5_11", "fig6_dZ_horizontal", "fig6_dZ_inclined"])
+@pytest.mark.parametrize(
+    "name", ["fig5_8", "fig5_9", "fig5_10", "fig5_11", "fig6_dZ_horizontal", "fig6_dZ_inclined"]
+)
 def test_dy_2dof_and_dz_3dof_against_the_ported_programs_b3_b4(out: Path, name: str) -> None:
     # The ported programs are midpoint rules over (theta, theta, error) with 240 x 240 x 160 cells; their
     # own error is O(1/n) near a vanishing coefficient (it halves when n doubles), hence 1.5% of the peak.
@@ -140,10 +154,24 @@ def test_figures_table_shows_the_bias_the_normal_model_misses(out: Path) -> None
 
 def test_cli_reproduce_one_chapter(tmp_path: Path) -> None:
     r = subprocess.run(
-        [sys.executable, "-m", "robacc.cli", "reproduce", "thesis", "--out", str(tmp_path), "--chapter", "4",
-         "--domain", "vertical", "--quiet"],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "robacc.cli",
+            "reproduce",
+            "thesis",
+            "--out",
+            str(tmp_path),
+            "--chapter",
+            "4",
+            "--domain",
+            "vertical",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in tmp_path.glob("*.csv")) == ["fig4_13.csv", "fig4_5.csv", "fig4_9.csv"]
 
@@ -151,7 +179,7 @@ def test_cli_reproduce_one_chapter(tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", ["thesis3dof_all15.toml", "puma560_workspace.toml"])
 def test_beyond_the_thesis_studies_against_monte_carlo(name: str) -> None:
     # The two studies the thesis could not run: exact (default rules) against first-order Monte Carlo.
-    from robacc.study import load_study
+    from robacc.io import load_study
 
     s = load_study(str(Path(__file__).resolve().parent.parent / "examples" / name))
     comps = ("dX", "dZ")

@@ -50,7 +50,9 @@ def one_dof(y: float, component: str, domain: tuple[float, float] | None, n: int
     th, _ = _grid(lo, hi, n)
     c = {"dX": -np.sin(th), "dY": np.cos(th), "deltaZ": np.ones_like(th)}[component]
     ok = np.abs(c) > 1e-9
-    return float(np.mean(np.where(ok, gravity_pdf(y / np.where(ok, c, 1), th) / np.abs(np.where(ok, c, 1)), 0)))
+    return float(
+        np.mean(np.where(ok, gravity_pdf(y / np.where(ok, c, 1), th) / np.abs(np.where(ok, c, 1)), 0))
+    )
 
 
 def two_dof_dy(y: float, domain: tuple[float, float] | None, n_q: int = 240, n_e: int = 160) -> float:

@@ -1,30 +1,107 @@
 """robacc: stochastic accuracy analysis of serial robot manipulators.
 
-The public API, SI units and radians throughout:
+The front door: every name a user needs, without deep imports. SI units and radians throughout;
+a study file's units are applied when it is read. Names load on first use, so that ``import robacc``
+(and the command line) stays fast.
 
->>> import numpy as np, robacc
+>>> import robacc
 >>> puma = robacc.models.get("puma560")
->>> robacc.Robot.error_jacobian(puma, puma.configurations["nominal"]).shape
+>>> puma.error_jacobian(puma.configurations["nominal"]).shape
 (6, 30)
+>>> study = robacc.load_study(robacc.demo_study())
+>>> result = robacc.propagate(study)
+>>> round(result.envelope.probability, 4)
+0.9974
 """
 
-from robacc import models
-from robacc.exceptions import InputError
-from robacc.kinematics import COMPONENTS, PARAMETERS, Link, PoseError, Robot, pose_error
-from robacc.robotfile import load_robot
-from robacc.units import Units
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+from robacc._version import __version__
+
+if TYPE_CHECKING:  # the names below, for type checkers and IDEs
+    from robacc import analysis, distributions, models
+    from robacc.exceptions import AccuracyWarning, InputError
+    from robacc.io import load_robot, load_study
+    from robacc.kinematics import COMPONENTS, PARAMETERS, Chain, Link, PoseError, Robot, pose_error
+    from robacc.model import ErrorModel, Study, Workspace
+    from robacc.propagation import Exact, Gaussian, MonteCarlo, Result, propagate
+    from robacc.units import Units
+
+#: where each name of the front door lives
+_HOMES: dict[str, str] = {
+    "AccuracyWarning": "robacc.exceptions",
+    "COMPONENTS": "robacc.kinematics",
+    "Chain": "robacc.kinematics",
+    "ErrorModel": "robacc.model",
+    "Exact": "robacc.propagation",
+    "Gaussian": "robacc.propagation",
+    "InputError": "robacc.exceptions",
+    "Link": "robacc.kinematics",
+    "MonteCarlo": "robacc.propagation",
+    "PARAMETERS": "robacc.kinematics",
+    "PoseError": "robacc.kinematics",
+    "Result": "robacc.propagation",
+    "Robot": "robacc.kinematics",
+    "Study": "robacc.model",
+    "Units": "robacc.units",
+    "Workspace": "robacc.model",
+    "load_robot": "robacc.io",
+    "load_study": "robacc.io",
+    "pose_error": "robacc.kinematics",
+    "propagate": "robacc.propagation",
+}
+_NAMESPACES = ("analysis", "distributions", "models")
 
 __all__ = [
     "COMPONENTS",
     "PARAMETERS",
+    "AccuracyWarning",
+    "Chain",
+    "ErrorModel",
+    "Exact",
+    "Gaussian",
     "InputError",
     "Link",
+    "MonteCarlo",
     "PoseError",
+    "Result",
     "Robot",
+    "Study",
     "Units",
+    "Workspace",
+    "__version__",
+    "analysis",
+    "demo_study",
+    "distributions",
     "load_robot",
+    "load_study",
     "models",
     "pose_error",
+    "propagate",
 ]
 
-__version__ = "0.1.0"
+
+def demo_study() -> str:
+    """The path of the built-in demo study (the PUMA 560, all 30 link parameters wrong, in mixed
+    families, at the nominal pose): what ``make demo`` runs."""
+    from importlib.resources import files
+
+    return str(files("robacc").joinpath("studies", "puma560_mixed.toml"))
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        value = getattr(import_module(_HOMES[name]), name)
+    elif name in _NAMESPACES:
+        value = import_module(f"robacc.{name}")
+    else:
+        raise AttributeError(f"module 'robacc' has no attribute {name!r}")
+    globals()[name] = value  # once loaded, an ordinary attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

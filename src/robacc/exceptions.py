@@ -9,7 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["InputError"]
+__all__ = ["AccuracyWarning", "InputError"]
 
 
 class InputError(ValueError):
@@ -68,3 +68,7 @@ class InputError(ValueError):
 def _short_repr(value: Any, limit: int = 60) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class AccuracyWarning(UserWarning):
+    """A requested accuracy could not be reached; the result carries its error estimate."""

@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 
+from robacc._files import write_atomic
 from robacc.exceptions import InputError
-from robacc.report.files import write_atomic
 
-__all__ = ["PARTIAL", "ChunkStore", "fingerprint", "run_chunks"]
+__all__ = ["PARTIAL", "Arrays", "ChunkStore", "fingerprint", "run_chunks"]
 
 #: The folder (inside an output folder) that holds the finished chunks of unfinished jobs.
 PARTIAL = ".robacc-partial"
@@ -44,7 +44,7 @@ Arrays = dict[str, np.ndarray]
 def fingerprint(study: Any) -> str:
     """A hash of what a study computes: its file's bytes, its robot's tables and transforms, its
     workspace and error model as described, and robacc's version."""
-    from robacc import __version__
+    from robacc._version import __version__
 
     h = hashlib.sha256(__version__.encode())
     if study.path is not None and Path(study.path).is_file():
@@ -131,13 +131,15 @@ def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
     try:
         from distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover - depends on the installation
-        raise InputError("a Dask scheduler needs the 'dask' extra: pip install 'robacc[dask]'",
-                         key="--scheduler") from None  # fmt: skip
+        raise InputError(
+            "a Dask scheduler needs the 'dask' extra: pip install 'robacc[dask]'", key="--scheduler"
+        ) from None
     if not isinstance(scheduler, str):
         return scheduler, lambda: None
     if scheduler == "local":
-        cluster = LocalCluster(n_workers=os.cpu_count() or 2, threads_per_worker=1, processes=True,
-                               dashboard_address=None)  # fmt: skip
+        cluster = LocalCluster(
+            n_workers=os.cpu_count() or 2, threads_per_worker=1, processes=True, dashboard_address=None
+        )
         client = Client(cluster)
 
         def close() -> None:
@@ -149,7 +151,9 @@ def _client(scheduler: Any) -> tuple[Any, Callable[[], None]]:
     try:
         client = Client(scheduler, timeout="20s")
     except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"cannot reach the Dask scheduler: {exc}", key="--scheduler", value=scheduler) from None
+        raise InputError(
+            f"cannot reach the Dask scheduler: {exc}", key="--scheduler", value=scheduler
+        ) from None
     return client, client.close
 
 
@@ -160,13 +164,15 @@ def _reachable(address: str) -> None:
 
     parts = urlsplit(address if "://" in address else f"tcp://{address}")
     if parts.scheme not in ("tcp", "tls") or not parts.hostname or parts.port is None:
-        raise InputError("must be 'local' or a scheduler address like tcp://host:8786", key="--scheduler",
-                         value=address)  # fmt: skip
+        raise InputError(
+            "must be 'local' or a scheduler address like tcp://host:8786", key="--scheduler", value=address
+        )
     try:
         socket.create_connection((parts.hostname, parts.port), timeout=10).close()
     except OSError as exc:
-        raise InputError(f"cannot reach the Dask scheduler: {exc.strerror or exc}", key="--scheduler",
-                         value=address) from None  # fmt: skip
+        raise InputError(
+            f"cannot reach the Dask scheduler: {exc.strerror or exc}", key="--scheduler", value=address
+        ) from None
 
 
 def run_chunks(

@@ -7,18 +7,30 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from typing import TypeVar
 
+__all__ = ["Bar", "progress"]
+
 T = TypeVar("T")
 
 
-def progress(items: Iterable[T], *, total: int | None = None, desc: str = "", quiet: bool = False) -> Iterator[T]:
+def progress(
+    items: Iterable[T], *, total: int | None = None, desc: str = "", quiet: bool = False
+) -> Iterator[T]:
     """Iterate over ``items`` with a progress bar on stderr when it is a terminal and not ``quiet``."""
     if quiet or not sys.stderr.isatty():
         yield from items
         return
     from tqdm import tqdm
 
-    yield from tqdm(items, total=total, desc=desc, unit="step", leave=False, file=sys.stderr, ncols=_width(),
-                    ascii=_ascii())
+    yield from tqdm(
+        items,
+        total=total,
+        desc=desc,
+        unit="step",
+        leave=False,
+        file=sys.stderr,
+        ncols=_width(),
+        ascii=_ascii(),
+    )
 
 
 def _width() -> int:
@@ -41,8 +53,16 @@ class Bar:
         if not quiet and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self._bar = tqdm(total=total, desc=desc, unit=unit, unit_scale=True, leave=False, file=sys.stderr,
-                             ncols=_width(), ascii=_ascii())  # fmt: skip
+            self._bar = tqdm(
+                total=total,
+                desc=desc,
+                unit=unit,
+                unit_scale=True,
+                leave=False,
+                file=sys.stderr,
+                ncols=_width(),
+                ascii=_ascii(),
+            )
 
     def __enter__(self) -> Callable[[int], None]:
         return self.update

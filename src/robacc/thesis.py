@@ -27,13 +27,24 @@ from dataclasses import dataclass
 
 from robacc import models
 from robacc.distributions import Beta, Distribution, Mirrored, Normal, Uniform
-from robacc.errors import ErrorModel, Region, Regions
+from robacc.model import ErrorModel, Output, Region, Regions, Restriction, Study, Workspace
 from robacc.propagation.result import ComponentResult
-from robacc.study import Output, Study
 from robacc.units import Units
-from robacc.workspace import Restriction, Workspace
 
-__all__ = ["DOMAINS", "SIGMA", "Figure", "figures", "gravity_error", "studies"]
+__all__ = [
+    "ARMS",
+    "BAND",
+    "CHAPTER_COMPONENTS",
+    "DOMAINS",
+    "SIGMA",
+    "Figure",
+    "error_models",
+    "figures",
+    "gravity_error",
+    "run_domain",
+    "studies",
+    "workspace",
+]
 
 #: the thesis' sigma of every joint error, rad
 SIGMA = math.radians(0.1)

@@ -24,9 +24,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import optimize
 
-from robacc.errors import parameter_label
 from robacc.exceptions import InputError
 from robacc.kinematics import SerialArm
+from robacc.model import parameter_label
 
 FloatArray = NDArray[np.float64]
 
@@ -65,7 +65,9 @@ def calibrate(
     if qa.ndim != 2 or qa.shape[1] != robot.n:
         raise InputError(f"needs {robot.n} joint columns", key="q", value=list(qa.shape))
     if pm.shape != (qa.shape[0], 3):
-        raise InputError("needs one measured position (x, y, z) per configuration", key="x,y,z", value=list(pm.shape))
+        raise InputError(
+            "needs one measured position (x, y, z) per configuration", key="x,y,z", value=list(pm.shape)
+        )
     if not (np.all(np.isfinite(qa)) and np.all(np.isfinite(pm))):
         raise InputError("measurements must be finite numbers", key="measurements")
     n5 = robot.n_parameters
@@ -75,12 +77,15 @@ def calibrate(
     scale = np.where(seen, scale, 1.0)
     _, s, vt = np.linalg.svd(a / scale, full_matrices=True)
     rank = int(np.sum(s > rcond * s[0])) if s.size else 0
-    basis = (vt[:rank].T / scale[:, None])  # e = basis @ z, (5n, r)
+    basis = vt[:rank].T / scale[:, None]  # e = basis @ z, (5n, r)
     hidden = vt[rank:] / scale[None, :]  # directions no position sees
     names = [_combination(v, robot.parameters) for v in hidden]
     if qa.shape[0] * 3 <= rank:
-        raise InputError(f"{qa.shape[0]} measured positions cannot identify {rank} parameters; measure more poses",
-                         key="measurements", value=qa.shape[0])  # fmt: skip
+        raise InputError(
+            f"{qa.shape[0]} measured positions cannot identify {rank} parameters; measure more poses",
+            key="measurements",
+            value=qa.shape[0],
+        )
 
     def residual(z: FloatArray) -> FloatArray:
         return (_positions(robot, qa, basis @ z) - pm).ravel()
@@ -92,7 +97,9 @@ def calibrate(
 
     r0 = residual(np.zeros(rank))
     f_scale = max(1.4826 * float(np.median(np.abs(r0 - np.median(r0)))), 1e-12)
-    first = optimize.least_squares(residual, np.zeros(rank), jac=jacobian, method="lm" if not robust else "trf")
+    first = optimize.least_squares(
+        residual, np.zeros(rank), jac=jacobian, method="lm" if not robust else "trf"
+    )
     sol = first
     if robust:  # a robust refit around the least-squares answer, scale from its residuals
         res = first.fun
@@ -110,12 +117,25 @@ def calibrate(
     cov_z = sigma**2 * np.linalg.pinv(jr.T @ jr)
     errors = basis @ z
     cov = basis @ cov_z @ basis.T
-    corrected = robot.with_params(robot.params + errors.reshape(robot.params.shape), name=f"{robot.name} (calibrated)",
-                                  source=f"{robot.name} calibrated from {qa.shape[0]} measured positions")  # fmt: skip
+    corrected = robot.with_params(
+        robot.params + errors.reshape(robot.params.shape),
+        name=f"{robot.name} (calibrated)",
+        source=f"{robot.name} calibrated from {qa.shape[0]} measured positions",
+    )
     jn = robot.error_jacobian(qa)[:, :3, :]
     remaining = np.sqrt(np.einsum("mij,jk,mik->mi", jn, cov, jn).sum(axis=1))
-    return Calibration(errors, cov, rank, names, corrected, float(np.sqrt(np.mean(r0**2)) * math.sqrt(3)),
-                       float(np.sqrt(np.mean(res**2)) * math.sqrt(3)), sigma, remaining, int(sol.nfev))  # fmt: skip
+    return Calibration(
+        errors,
+        cov,
+        rank,
+        names,
+        corrected,
+        float(np.sqrt(np.mean(r0**2)) * math.sqrt(3)),
+        float(np.sqrt(np.mean(res**2)) * math.sqrt(3)),
+        sigma,
+        remaining,
+        int(sol.nfev),
+    )
 
 
 def _combination(v: FloatArray, names: tuple[str, ...]) -> str:
@@ -123,5 +143,8 @@ def _combination(v: FloatArray, names: tuple[str, ...]) -> str:
     order = np.argsort(-np.abs(v))
     top = [i for i in order[:4] if abs(v[i]) > 0.05 * abs(v[order[0]])]
     lead = v[top[0]]
-    terms = [f"{'+' if v[i] / lead >= 0 else '-'} {abs(v[i] / lead):.3g} {parameter_label(int(i), names)}" for i in top]
+    terms = [
+        f"{'+' if v[i] / lead >= 0 else '-'} {abs(v[i] / lead):.3g} {parameter_label(int(i), names)}"
+        for i in top
+    ]
     return " ".join(terms).removeprefix("+ ")

@@ -22,14 +22,14 @@ from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
+from robacc.model import Study
 from robacc.propagation.montecarlo import error_blocks
-from robacc.quadrature import Boundary, configuration_nodes
-from robacc.study import Study
+from robacc.propagation.quadrature import Boundary, configuration_nodes
 from robacc.units import Units
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Compensation", "compensate"]
+__all__ = ["Compensation", "compensate", "compensation_rows"]
 
 
 @dataclass(frozen=True)
@@ -111,8 +111,17 @@ def compensate(
     dist_b, dist_a = np.concatenate(before), np.concatenate(after)
     r_b, r_a = float(np.quantile(dist_b, level)), float(np.quantile(dist_a, level))
     se = _quantile_se(dist_a, level)
-    return Compensation(tuple(by), edges, table.reshape((*shape, 6)) if shape else table[0], rms_before,
-                        rms_after, r_b, r_a, se, level)  # fmt: skip
+    return Compensation(
+        tuple(by),
+        edges,
+        table.reshape((*shape, 6)) if shape else table[0],
+        rms_before,
+        rms_after,
+        r_b,
+        r_a,
+        se,
+        level,
+    )
 
 
 def _quantile_se(x: FloatArray, p: float) -> float:
@@ -123,7 +132,9 @@ def _quantile_se(x: FloatArray, p: float) -> float:
     return float(hi - lo) / 2
 
 
-def compensation_rows(c: Compensation, units: Any, joint_kinds: list[str]) -> tuple[list[str], list[list[Any]]]:
+def compensation_rows(
+    c: Compensation, units: Any, joint_kinds: list[str]
+) -> tuple[list[str], list[list[Any]]]:
     """CSV rows: per cell, the joint intervals (from, to) and the mean error of each component."""
     header = [f"q{j + 1}_{side}" for j in c.by for side in ("from", "to")]
     header += [f"{name}_mean" for name in COMPONENTS]

@@ -27,9 +27,8 @@ from scipy import optimize
 
 from robacc.exceptions import InputError
 from robacc.kinematics import SerialArm
+from robacc.model import Study, Workspace
 from robacc.propagation.montecarlo import error_blocks
-from robacc.study import Study
-from robacc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 
@@ -57,11 +56,16 @@ def cube_poses(centre: FloatArray, edge: float) -> dict[str, FloatArray]:
     """P1-P5 of the ISO 9283 test cube (see the module docstring), m."""
     c = np.asarray(centre, dtype=float)
     if c.shape != (3,) or not edge > 0:
-        raise InputError("the cube needs a centre (x, y, z) and a positive edge length", key="cube",
-                         value=[c.tolist(), edge])  # fmt: skip
+        raise InputError(
+            "the cube needs a centre (x, y, z) and a positive edge length",
+            key="cube",
+            value=[c.tolist(), edge],
+        )
     h = edge / 2
-    corners = {k: c + h * np.array(v) for k, v in
-               {"C1": (-1, -1, -1), "C2": (1, 1, -1), "C7": (1, 1, 1), "C8": (-1, -1, 1)}.items()}  # fmt: skip
+    corners = {
+        k: c + h * np.array(v)
+        for k, v in {"C1": (-1, -1, -1), "C2": (1, 1, -1), "C7": (1, 1, 1), "C8": (-1, -1, 1)}.items()
+    }
     out = {"P1": c}
     for name, corner in zip(("P2", "P3", "P4", "P5"), ("C1", "C2", "C7", "C8"), strict=True):
         at = corners[corner]
@@ -75,8 +79,11 @@ def solve_ik(robot: SerialArm, target: FloatArray, q0: FloatArray, rotation: Flo
 
     def resid(q: FloatArray) -> FloatArray:
         t = robot.fkine(q)
-        rot_err = 0.5 * (np.cross(t[:3, 0], rotation[:, 0]) + np.cross(t[:3, 1], rotation[:, 1])
-                         + np.cross(t[:3, 2], rotation[:, 2]))  # fmt: skip
+        rot_err = 0.5 * (
+            np.cross(t[:3, 0], rotation[:, 0])
+            + np.cross(t[:3, 1], rotation[:, 1])
+            + np.cross(t[:3, 2], rotation[:, 2])
+        )
         return np.concatenate([t[:3, 3] - target, rot_err])
 
     lim = robot.limits
@@ -91,8 +98,12 @@ def solve_ik(robot: SerialArm, target: FloatArray, q0: FloatArray, rotation: Flo
     sol = optimize.least_squares(resid, start, bounds=(lo, hi), xtol=1e-15, ftol=1e-15, gtol=1e-15)
     err = resid(sol.x)
     if np.linalg.norm(err[:3]) > 1e-7 or np.linalg.norm(err[3:]) > 1e-7:
-        raise InputError(f"the pose is out of reach from the study's configuration (left {np.linalg.norm(err[:3]):.3g} m"
-                         " off); move or shrink the cube", key="cube", value=target.tolist())  # fmt: skip
+        raise InputError(
+            f"the pose is out of reach from the study's configuration (left {np.linalg.norm(err[:3]):.3g} m"
+            " off); move or shrink the cube",
+            key="cube",
+            value=target.tolist(),
+        )
     return np.asarray(sol.x)
 
 
@@ -114,7 +125,9 @@ def iso9283(
     """Predicted AP and RP at P1-P5 for ``study``'s robot and error model (its fixed configuration
     gives the tool orientation and the starting point of the inverse kinematics)."""
     if study.workspace.q is None:
-        raise InputError("ISO 9283 poses need a fixed configuration (q) for the tool orientation", key="configuration")
+        raise InputError(
+            "ISO 9283 poses need a fixed configuration (q) for the tool orientation", key="configuration"
+        )
     robot = study.robot
     q0 = np.asarray(study.workspace.q, dtype=float)
     rotation = robot.fkine(q0)[:3, :3]
@@ -128,6 +141,10 @@ def iso9283(
         ap = float(np.linalg.norm(mean))
         ap_se = float(math.sqrt(np.trace(np.cov(dp.T)) / n))
         rp = float(dist.mean() + 3 * dist.std(ddof=1))
-        rp_se = float(math.sqrt((dist.var(ddof=1) + 9 * 0.5 * dist.var(ddof=1)) / n))  # normal-theory approximation
-        out.append(IsoPose(name, target, q, ap, mean, rp, float(dist.mean()), float(dist.std(ddof=1)), ap_se, rp_se))
+        rp_se = float(
+            math.sqrt((dist.var(ddof=1) + 9 * 0.5 * dist.var(ddof=1)) / n)
+        )  # normal-theory approximation
+        out.append(
+            IsoPose(name, target, q, ap, mean, rp, float(dist.mean()), float(dist.std(ddof=1)), ap_se, rp_se)
+        )
     return out

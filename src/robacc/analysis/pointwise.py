@@ -15,14 +15,22 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
+from robacc.model import Output, Study, Workspace
 from robacc.progress import Bar
-from robacc.study import Output, Study
 from robacc.units import Units
-from robacc.workspace import Workspace
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["PointwiseResult", "grid_configurations", "line_configurations", "pointwise"]
+__all__ = [
+    "CHUNK_ROWS",
+    "PointwiseResult",
+    "RowsTask",
+    "figures_at",
+    "grid_configurations",
+    "line_configurations",
+    "pointwise",
+    "table_columns",
+]
 
 
 @dataclass(frozen=True)
@@ -140,7 +148,10 @@ def pointwise(
     m = qa.shape[0]
     step = max(1, int(chunk))
     starts = list(range(0, m, step))
-    tasks = [RowsTask(study, qa[a : a + step], tuple(levels), comps, envelope, points, tuple(average)) for a in starts]
+    tasks = [
+        RowsTask(study, qa[a : a + step], tuple(levels), comps, envelope, points, tuple(average))
+        for a in starts
+    ]
     table: dict[str, FloatArray] = {}
 
     def collect(i: int, arrays: dict[str, np.ndarray]) -> None:
@@ -148,8 +159,14 @@ def pointwise(
             table.setdefault(key, np.zeros(m))[starts[i] : starts[i] + values.shape[0]] = values
 
     with Bar(m, desc, quiet=quiet, unit="config") as update:
-        run_chunks(figures_at, tasks, collect, store=store, scheduler=scheduler,
-                   progress=lambda i: update(tasks[i].q.shape[0]))  # fmt: skip
+        run_chunks(
+            figures_at,
+            tasks,
+            collect,
+            store=store,
+            scheduler=scheduler,
+            progress=lambda i: update(tasks[i].q.shape[0]),
+        )
     mean = {c: table[f"mean/{c}"] for c in comps}
     std = {c: table[f"std/{c}"] for c in comps}
     quant = {lvl: {c: table[f"q{lvl!r}/{c}"] for c in comps} for lvl in levels}

@@ -23,12 +23,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.kinematics import COMPONENTS
-from robacc.study import Output, Study
+from robacc.model import Output, Study
 from robacc.units import Units
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Sensitivity", "sensitivity"]
+__all__ = ["Sensitivity", "sensitivity", "sensitivity_rows"]
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def sensitivity(
 ) -> Sensitivity:
     """Variance shares (closed form over the configuration rule) and, with ``tails``, the quantile
     change of removing each error (exact propagation once per parameter and component)."""
-    from robacc.propagation import configuration_rules
+    from robacc.propagation.rules import configuration_rules
 
     comps = components or study.output.components
     model = study.errors

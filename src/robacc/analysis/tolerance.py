@@ -27,12 +27,11 @@ from scipy import optimize, stats
 from robacc.distributions import Normal
 from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS
-from robacc.study import Output, Study
-from robacc.workspace import Workspace
+from robacc.model import Output, Study, Workspace
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Allocation", "allocate"]
+__all__ = ["MAX_SIGMA", "Allocation", "allocate"]
 
 #: the loosest tolerance allocated (1 m or 1 rad): a parameter that does not matter gets this
 MAX_SIGMA = 1.0
@@ -65,19 +64,28 @@ def allocate(
     poses: int = 12,
     seed: int = 0,
 ) -> Allocation:
-    """Allocate normal tolerances to ``parameters`` (indices, see :func:`robacc.errors.parameter_index`)."""
+    """Allocate normal tolerances to ``parameters`` (indices, see :func:`robacc.model.parameter_index`)."""
     if envelope is None and not limits:
-        raise InputError("give a requirement: an envelope (r, p) or 3-sigma limits per component", key="requirement")
+        raise InputError(
+            "give a requirement: an envelope (r, p) or 3-sigma limits per component", key="requirement"
+        )
     if not parameters:
         raise InputError("name at least one parameter to tolerance", key="--parameters")
     model, robot, ws = study.errors, study.robot, study.workspace
     for k in parameters:
         if not 0 <= k < robot.n_parameters:
-            raise InputError(f"parameter index must be 0 to {robot.n_parameters - 1}", key="--parameters", value=k)
+            raise InputError(
+                f"parameter index must be 0 to {robot.n_parameters - 1}", key="--parameters", value=k
+            )
     if envelope is not None and not (envelope[0] > 0 and 0 < envelope[1] < 1):
-        raise InputError("needs a radius > 0 and a probability in (0, 1)", key="envelope", value=list(envelope))
-    q = (np.asarray(ws.q, dtype=float)[None, :] if ws.q is not None
-         else ws.sample(np.random.default_rng(seed), poses))  # fmt: skip
+        raise InputError(
+            "needs a radius > 0 and a probability in (0, 1)", key="envelope", value=list(envelope)
+        )
+    q = (
+        np.asarray(ws.q, dtype=float)[None, :]
+        if ws.q is not None
+        else ws.sample(np.random.default_rng(seed), poses)
+    )
     jac = robot.error_jacobian(q)  # (M, 6, 5n)
     fixed = model.with_entries({k: e for k, e in model.entries.items() if k not in parameters})
     rest_mean = np.einsum("mij,mj->mi", jac, fixed.means(q))
@@ -98,8 +106,11 @@ def allocate(
         chi = stats.chi2.ppf(p, 3)
         off = np.linalg.norm(mean_dp[:, :3], axis=1)
         if np.any(off >= r):
-            raise InputError("the mean position error alone exceeds the envelope radius at some configuration",
-                             key="envelope", value=r)  # fmt: skip
+            raise InputError(
+                "the mean position error alone exceeds the envelope radius at some configuration",
+                key="envelope",
+                value=r,
+            )
 
         def env_con(x: FloatArray) -> FloatArray:
             lam = np.linalg.eigvalsh(cov(np.exp(x)))[:, -1]
@@ -108,8 +119,11 @@ def allocate(
         cons.append({"type": "ineq", "fun": env_con})
     for comp, lim in (limits or {}).items():
         if comp not in COMPONENTS or not lim > 0:
-            raise InputError(f"needs a component ({', '.join(COMPONENTS)}) and a positive limit", key="limits",
-                             value=[comp, lim])  # fmt: skip
+            raise InputError(
+                f"needs a component ({', '.join(COMPONENTS)}) and a positive limit",
+                key="limits",
+                value=[comp, lim],
+            )
         row = COMPONENTS.index(comp)
         base = np.einsum("mk,mk->m", jac[:, row, :] ** 2, rest_var)
 
@@ -124,9 +138,15 @@ def allocate(
     bounds = [(math.log(1e-12), math.log(MAX_SIGMA))] * len(parameters)
     x0 = np.clip(np.log(target / gain / math.sqrt(len(parameters))), bounds[0][0], bounds[0][1])
     f0 = float(c @ np.exp(-x0))  # the cost in units of the starting point's, for a well-scaled problem
-    sol = optimize.minimize(lambda x: float(c @ np.exp(-x)) / f0, x0, jac=lambda x: -c * np.exp(-x) / f0,
-                            bounds=bounds, constraints=cons, method="SLSQP",
-                            options={"maxiter": 500, "ftol": 1e-10})  # fmt: skip
+    sol = optimize.minimize(
+        lambda x: float(c @ np.exp(-x)) / f0,
+        x0,
+        jac=lambda x: -c * np.exp(-x) / f0,
+        bounds=bounds,
+        constraints=cons,
+        method="SLSQP",
+        options={"maxiter": 500, "ftol": 1e-10},
+    )
     sig = np.exp(sol.x)
     entries = dict(fixed.entries)
     for k, s, m in zip(parameters, sig, means, strict=True):
@@ -135,8 +155,16 @@ def allocate(
     worst_p, worst3 = _verify(new, q, envelope, limits or {})
     ok = worst_p is None or worst_p >= envelope[1] - 1e-9  # type: ignore[index]
     ok = ok and all(worst3[cmp] <= lim * (1 + 1e-6) for cmp, lim in (limits or {}).items())
-    return Allocation({model.label(k): float(s) for k, s in zip(parameters, sig, strict=True)},
-                      float(c @ (1 / sig)), q, worst_p, worst3, ok, bool(sol.success), str(sol.message))  # fmt: skip
+    return Allocation(
+        {model.label(k): float(s) for k, s in zip(parameters, sig, strict=True)},
+        float(c @ (1 / sig)),
+        q,
+        worst_p,
+        worst3,
+        ok,
+        bool(sol.success),
+        str(sol.message),
+    )
 
 
 def _verify(
@@ -149,8 +177,11 @@ def _verify(
     worst_p = math.inf if envelope is not None else None
     worst3 = dict.fromkeys(limits, 0.0)
     for qi in q:
-        s = replace(study, workspace=Workspace.fixed(qi),
-                    output=Output(components=comps, envelope=envelope[0] if envelope else None))  # fmt: skip
+        s = replace(
+            study,
+            workspace=Workspace.fixed(qi),
+            output=Output(components=comps, envelope=envelope[0] if envelope else None),
+        )
         r = propagate(s, twin=False)
         if envelope is not None and r.envelope is not None:
             worst_p = min(worst_p, r.envelope.probability)  # type: ignore[type-var]

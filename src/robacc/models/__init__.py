@@ -11,11 +11,9 @@ True
 
 from __future__ import annotations
 
-from functools import cache
-from importlib.resources import files
-
 import numpy as np
 
+from robacc.io.robot_file import builtin_names, builtin_robot
 from robacc.kinematics import Link, Robot, SerialArm
 
 __all__ = ["get", "names", "synthetic"]
@@ -23,17 +21,12 @@ __all__ = ["get", "names", "synthetic"]
 
 def names() -> list[str]:
     """Names of the built-in models, sorted."""
-    return sorted(p.name[: -len(".toml")] for p in files(__name__).iterdir() if p.name.endswith(".toml"))
+    return builtin_names()
 
 
-@cache
 def get(name: str) -> SerialArm:
     """The built-in model ``name`` (see :func:`names`); raises KeyError for an unknown one."""
-    from robacc.robotfile import load_robot
-
-    if name not in names():
-        raise KeyError(name)
-    return load_robot(str(files(__name__) / f"{name}.toml"))
+    return builtin_robot(name)
 
 
 def synthetic(n: int, seed: int = 0) -> Robot:
@@ -48,8 +41,12 @@ def synthetic(n: int, seed: int = 0) -> Robot:
     """
     rng = np.random.default_rng(seed)
     links = [
-        Link(theta=float(rng.uniform(-np.pi, np.pi)), d=float(rng.uniform(0.02, 0.12)),
-             a=float(rng.uniform(0.02, 0.12)), alpha=float((-1) ** k * np.pi / 2 + rng.uniform(-0.2, 0.2)))
+        Link(
+            theta=float(rng.uniform(-np.pi, np.pi)),
+            d=float(rng.uniform(0.02, 0.12)),
+            a=float(rng.uniform(0.02, 0.12)),
+            alpha=float((-1) ** k * np.pi / 2 + rng.uniform(-0.2, 0.2)),
+        )
         for k in range(n)
-    ]  # fmt: skip
+    ]
     return Robot.from_links(links, name=f"synthetic{n}", source=f"robacc.models.synthetic({n}, seed={seed})")

@@ -1,4 +1,5 @@
-"""Propagating link-parameter errors to the end effector: ``propagate(study, method)``.
+"""Propagating link-parameter errors to the end effector: ``propagate(study, method)``; the methods'
+options are :class:`Exact`, :class:`Gaussian` and :class:`MonteCarlo` (:mod:`.options`).
 
 - ``exact`` (default): the first-order model without sampling error (:mod:`.exact`), with its
   Gaussian twin attached (``result.twin``) for comparison.
@@ -9,109 +10,99 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
 from typing import Any
 
-import numpy as np
-
-from robacc.errors import ErrorModel
-from robacc.exceptions import InputError
-from robacc.kinematics import COMPONENTS
+from robacc.model import ErrorModel, Study
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
 from robacc.propagation.montecarlo import propagate_montecarlo
+from robacc.propagation.options import METHODS, Exact, Gaussian, Method, MonteCarlo, method_options
 from robacc.propagation.result import ComponentResult, Envelope, Result
-from robacc.quadrature import NODE_BUDGET, Boundary, ConfigurationNodes, configuration_nodes, sweep_orders
-from robacc.study import Study
-from robacc.workspace import wrap_angle
+from robacc.propagation.rules import _node_groups, configuration_rules
 
-__all__ = ["METHODS", "ComponentResult", "Envelope", "Result", "propagate"]
-
-METHODS = ("exact", "gaussian", "montecarlo")
+__all__ = [
+    "METHODS",
+    "ComponentResult",
+    "Envelope",
+    "Exact",
+    "Gaussian",
+    "Method",
+    "MonteCarlo",
+    "Result",
+    "configuration_rules",
+    "propagate",
+]
 
 
 def propagate(
     study: Study,
-    method: str = "exact",
+    method: str | Method = "exact",
     *,
-    points: int = 401,
-    samples: int = 1_000_000,
-    seed: int = 0,
-    linear: bool = False,
-    order: int | None = None,
-    qmc_points: int | None = None,
-    twin: bool = True,
     components: tuple[str, ...] | None = None,
-    spans: dict[str, tuple[float, float] | str] | None = None,
     progress: Callable[[int], None] | None = None,
-    scheduler: Any = None,
-    store: Any = None,
-    chunk_blocks: int | None = None,
+    **options: Any,
 ) -> Result:
     """The distribution of each requested end-effector error component of ``study``.
 
+    Each component y_c = sum_k J_ck(q) e_k (thesis eq 3.1, first order) or the exact pose error of
+    the nonlinear kinematics (Monte Carlo); at a random configuration, the mixture over q (eq 3.34).
+
     Parameters
     ----------
-    method : {"exact", "gaussian", "montecarlo"}
-    points : int
-        Grid points per density (default 401).
-    samples, seed, linear
-        Monte Carlo only: sample count, seed, and whether to sample the first-order model instead of
-        the nonlinear kinematics; ``progress(n)`` is called after every chunk of n samples (exact and
-        gaussian: after every n components, the twin's included).
-    scheduler, store, chunk_blocks
-        Monte Carlo only: run the chunks (``chunk_blocks`` blocks of 65536 samples each, default 16;
-        without any of the three, every block is one chunk in this process) on
-        Dask (``"local"``, a scheduler address, or a ``distributed.Client``), and keep each finished
-        chunk in a :class:`robacc.jobs.ChunkStore` for ``--resume``; see :mod:`robacc.jobs`. The
-        numbers do not depend on any of the three.
-    order, qmc_points
-        Configuration quadrature for a random configuration: Gauss-Legendre points per pi rad of
-        every joint a component depends on (up to three free joints; each component has its own
-        rule, graded toward where its spread vanishes; default: from the features' sweep), or
-        scrambled Sobol points (more joints).
-    twin
-        With ``exact``, also compute the Gaussian twin (``result.twin``) for comparison.
-    spans
-        Exact and gaussian: a grid range (lo, hi) per component, in SI units (m, rad), or
-        ``"support"`` for the whole bounded support, instead of the support clipped to mean +- 8 std;
-        to put two answers on one grid.
+    study : Study
+    method : {"exact", "gaussian", "montecarlo"} or Exact, Gaussian, MonteCarlo
+        The method, by name or as an option object (:mod:`robacc.propagation.options`); with a name,
+        its options may follow as keywords (``samples=10**6``), each checked against the method's own.
+    components : tuple of str, optional
+        Which of dX, dY, dZ, deltaX, deltaY, deltaZ (default: the study's ``[output]``).
+    progress : callable, optional
+        ``progress(n)`` after every chunk of n samples (Monte Carlo), or every n components (exact
+        and gaussian, the twin's included).
 
     Returns
     -------
     Result
-        SI units inside; ``result.summary()`` gives the spec's JSON in the study's units.
+        SI units inside (m, rad); ``result.summary()`` gives the spec's JSON in the study's units.
 
     Examples
     --------
     >>> import robacc
     >>> from robacc.distributions import Uniform
-    >>> from robacc.errors import ErrorModel
-    >>> from robacc.study import Study
-    >>> from robacc.workspace import Workspace
     >>> arm = robacc.models.get("thesis1dof")
-    >>> s = Study(arm, Workspace.fixed([0.0]), ErrorModel.from_names(1, {"a1": Uniform(-1e-3, 1e-3)}))
+    >>> errors = robacc.ErrorModel.from_names(1, {"a1": Uniform(-1e-3, 1e-3)})
+    >>> s = robacc.Study(arm, robacc.Workspace.fixed([0.0]), errors)
     >>> r = propagate(s)
     >>> round(float(r["dX"].std) * 1e3, 6)  # a uniform of half-width 1 mm: 1 / sqrt(3) mm
     0.57735
+    >>> mc = propagate(s, robacc.MonteCarlo(samples=100_000, seed=1))
+    >>> bool(abs(mc["dX"].std - r["dX"].std) < 4 * mc["dX"].error["standard_error"]["std"])
+    True
     """
-    if method not in METHODS:
-        raise InputError(f"must be one of {', '.join(METHODS)}", key="method", value=method)
-    if points < 3:
-        raise InputError("needs at least 3 points", key="points", value=points)
+    opts = method_options(method, **options)
     comps = components or study.output.components
     robot, ws = study.robot, study.workspace
-    if method == "montecarlo":
-        if samples < 2:
-            raise InputError("needs at least 2 samples", key="samples", value=samples)
+    if isinstance(opts, MonteCarlo):
         res, env, info = propagate_montecarlo(
-            robot, ws, study.errors, comps, samples=samples, seed=seed, linear=linear,
-            points=points, envelope=study.output.envelope, progress=progress, scheduler=scheduler, store=store,
-            chunk_blocks=chunk_blocks,
-        )  # fmt: skip
+            robot,
+            ws,
+            study.errors,
+            comps,
+            samples=opts.samples,
+            seed=opts.seed,
+            linear=opts.linear,
+            points=opts.points,
+            envelope=study.output.envelope,
+            progress=progress,
+            scheduler=opts.scheduler,
+            store=opts.store,
+            chunk_blocks=opts.chunk_blocks,
+        )
         return Result("montecarlo", res, env, study.units, study.output.quantiles, info)
+    assert isinstance(opts, Exact | Gaussian)
+    points, spans = opts.points, opts.spans
+    rtol = opts.rtol if isinstance(opts, Exact) else None
 
-    groups = _node_groups(study, comps, points, order, qmc_points, seed)
+    groups = _node_groups(study, comps, points, opts.order, opts.qmc_points, opts.seed)
 
     def on_nodes(label: str, model: ErrorModel) -> Result:
         """One first-order answer for ``model`` on the configuration nodes and Jacobians above."""
@@ -121,10 +112,17 @@ def propagate(
         rules = []
         for g in groups:
             r, e, i = propagate_exact(
-                g.jac, model, g.nodes, g.components, points=points,
+                g.jac,
+                model,
+                g.nodes,
+                g.components,
+                points=points,
                 envelope=study.output.envelope if g.envelope else None,
-                coarse_nodes=g.coarse, coarse_jac=g.coarse_jac, spans=spans,
-            )  # fmt: skip
+                coarse_nodes=g.coarse,
+                coarse_jac=g.coarse_jac,
+                spans=spans,
+                rtol=rtol,
+            )
             res.update(r)
             if progress is not None:
                 progress(len(g.components))
@@ -145,10 +143,10 @@ def propagate(
             info["ellipsoid"] = ellipsoid(cov6)
         return Result(label, res, env, study.units, study.output.quantiles, info)
 
-    if method == "gaussian":
+    if isinstance(opts, Gaussian):
         return on_nodes("gaussian", study.errors.gaussian_twin())
     result = on_nodes("exact", study.errors)
-    if twin:
+    if opts.twin:
         g = on_nodes("gaussian", study.errors.gaussian_twin())
         result = Result(
             "exact",
@@ -160,224 +158,3 @@ def propagate(
             twin=g,
         )
     return result
-
-
-def configuration_rules(
-    study: Study, components: tuple[str, ...], *, points: int = 401, order: int | None = None,
-    qmc_points: int | None = None, seed: int = 0,
-) -> list[tuple[str, ConfigurationNodes, Any]]:
-    """(component, configuration nodes, error Jacobian at them (M, 6, 5n)) for every component: the
-    rules :func:`propagate` uses (see :func:`_node_groups`), for analyses that must agree with it."""
-    groups = _node_groups(replace(study, output=replace(study.output, envelope=None)), components, points,
-                          order, qmc_points, seed)  # fmt: skip
-    return [(c, g.nodes, g.jac) for g in groups for c in g.components]
-
-
-@dataclass
-class _Group:
-    """Components (and perhaps the envelope) that share one configuration rule and its Jacobians."""
-
-    components: tuple[str, ...]
-    envelope: bool
-    nodes: ConfigurationNodes
-    jac: Any
-    coarse: ConfigurationNodes | None
-    coarse_jac: Any
-
-
-def _node_groups(
-    study: Study,
-    comps: tuple[str, ...],
-    points: int,
-    order: int | None,
-    qmc_points: int | None,
-    seed: int,
-) -> list[_Group]:
-    """The configuration rules: one for everything at a fixed configuration or with Sobol points
-    (more than three free joints); otherwise one per component, each with the per-joint orders its
-    own :func:`feature_sweep` asks for (or ``order`` for every joint the component depends on; one
-    that does not move it needs few nodes) and its own breakpoints graded toward the planes where
-    its spread vanishes (:func:`degenerate_planes`), and one for the envelope over dX, dY, dZ
-    together. Components whose rules agree share them."""
-    ws, robot = study.workspace, study.robot
-    boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
-    envelope = study.output.envelope is not None
-
-    def group(members: tuple[str, ...], env: bool, orders: int | list[int] | None,
-              planes: list[Boundary] | None = None) -> _Group:  # fmt: skip
-        graded = boundaries + (planes or [])
-        nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
-        for _ in range(4):  # breakpoints multiply the pieces: keep a chosen rule within its budget
-            if order is not None or not isinstance(orders, list) or nodes.size <= NODE_BUDGET or max(orders) <= 3:
-                break
-            shrink = (NODE_BUDGET / nodes.size) ** (1 / _free(ws))
-            orders = [max(3, int(o * shrink)) if o > 1 else o for o in orders]
-            nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
-        jac = robot.error_jacobian(nodes.q)
-        coarse = coarse_jac = None
-        if not ws.is_fixed and nodes.size > 1:
-            half = ([max(2, o // 2) if o else 0 for o in orders] if isinstance(orders, list)
-                    else max(2, (orders or 12) // 2))  # fmt: skip
-            coarse = configuration_nodes(ws, graded, order=half, points=(qmc_points or 2**13) // 4,
-                                         seed=seed + 1)  # fmt: skip
-            coarse_jac = robot.error_jacobian(coarse.q)
-        return _Group(members, env, nodes, jac, coarse, coarse_jac)
-
-    if ws.is_fixed or _free(ws) > 3:
-        return [group(comps, envelope, order)]
-    assert ws.ranges is not None
-    position = ("dX", "dY", "dZ")
-    needed = tuple(dict.fromkeys(comps + (position if envelope else ())))
-    sweeps = dict(zip(needed, feature_sweep(study, needed, points, np.random.default_rng(seed)), strict=True))
-    # a joint that neither moves a component's coefficients, nor switches an error's region, nor
-    # takes part in a restriction is integrated out exactly by one node (order 0)
-    coupled = {j for joints, _ in study.errors.boundaries() for j in joints}
-    coupled |= {j for r in ws.restrictions for j in r.joints}
-    moving = ws.ranges[:, 1] > ws.ranges[:, 0]
-
-    def orders_for(sweep: Any) -> list[int]:
-        assert ws.ranges is not None
-        idle = moving & (sweep < 1e-6) & ~np.isin(np.arange(ws.n), sorted(coupled))
-        if order is None:
-            ranges = np.where(idle[:, None], ws.ranges[:, :1], ws.ranges)  # an idle joint takes no budget
-            orders = sweep_orders(sweep, ranges, _free(ws))
-        else:
-            orders = [int(order) if moving[j] else 1 for j in range(ws.n)]
-        return [0 if idle[j] else o for j, o in enumerate(orders)]
-
-    planes = {c: degenerate_planes(study, (c,), np.random.default_rng(seed)) for c in needed}
-    by_rule: dict[tuple[Any, ...], list[str]] = {}
-    for c in comps:
-        key = (tuple(orders_for(sweeps[c])), tuple((b.joints, b.values) for b in planes[c]))
-        by_rule.setdefault(key, []).append(c)
-    groups = [group(tuple(members), False, list(key[0]), planes[members[0]]) for key, members in by_rule.items()]
-    if envelope:
-        sweep = np.max([sweeps[c] for c in position], axis=0)
-        groups.append(group((), True, orders_for(sweep), _union([b for c in position for b in planes[c]])))
-    return groups
-
-
-def _union(boundaries: list[Boundary]) -> list[Boundary]:
-    """Single-joint boundaries merged per joint (the envelope's rule: every position component's)."""
-    values: dict[tuple[int, ...], set[float]] = {}
-    for b in boundaries:
-        values.setdefault(b.joints, set()).update(b.values)
-    return [Boundary(j, tuple(sorted(v))) for j, v in sorted(values.items())]
-
-
-def _free(ws: Any) -> int:
-    return int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
-
-
-#: geometric grading toward a hyperplane q_j = c where a component's conditional spread vanishes:
-#: breakpoints at c -+ (half the joint's range) * GRADING_RATIO^k, k = 1 .. GRADING_LEVELS
-GRADING_LEVELS = 3
-GRADING_RATIO = 0.25
-
-
-def degenerate_planes(study: Study, components: tuple[str, ...], rng: np.random.Generator) -> list[Boundary]:
-    """Breakpoints graded toward the axis-aligned hyperplanes q_j = c on which a component's
-    conditional spread vanishes (every error coefficient J_ck(q) zero: the thesis 1-DOF arm's dY at
-    q = 0, the 3-DOF arm's dZ with link 2 vertical and link 3 along it, ...).
-
-    Near such configurations the conditional densities shrink to a point, the mixture's density
-    has a cusp at the component's mean, and a Gauss rule converges only algebraically there (its
-    error ~ order^-1.3 for the 3-DOF arm's dZ). Pieces shrinking geometrically toward the
-    plane restore fast convergence (hp-quadrature): order 16 with three levels beats order 96
-    without.
-
-    The degenerate configurations are found by Gauss-Newton on J_c(q) = 0 (columns scaled by each
-    error's largest std), batched from the 32 sampled configurations of smallest spread; a joint
-    value c shared (to 1e-6 rad) by two or more of them that differ in another joint is a plane
-    (an isolated degenerate configuration is left to the rule). Returns Boundary objects for
-    :func:`robacc.quadrature.gauss_nodes` (which treats them as breakpoints)."""
-    model, ws = study.errors, study.workspace
-    active = model.active
-    assert ws.ranges is not None
-    lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
-    free = np.flatnonzero(hi > lo)
-    if not active or not free.size:
-        return []
-    scale = np.array([max(d.std() for d in model.choices(k)) for k in active])
-    cuts: dict[int, set[float]] = {}
-    for name in components:
-        row = COMPONENTS.index(name)
-
-        def residual(q: Any, row: int = row) -> Any:
-            return study.robot.error_jacobian(q)[:, row][:, active] * scale  # (S, K)
-
-        q = ws.sample(rng, 2048)
-        size = np.linalg.norm(residual(q), axis=1)
-        top = float(size.max())
-        if top == 0:
-            continue
-        q = q[np.argsort(size)[:32]].copy()
-        h = 1e-6
-        for _ in range(25):
-            f = residual(q)
-            steps = np.zeros((free.size, q.shape[1]))
-            steps[np.arange(free.size), free] = h
-            grad = np.stack([(residual(q + d) - residual(q - d)) / (2 * h) for d in steps], axis=-1)  # (S, K, F)
-            move = -np.einsum("sfk,sk->sf", np.linalg.pinv(grad), f)
-            q[:, free] = np.clip(q[:, free] + move, lo[free], hi[free])
-        found = q[np.linalg.norm(residual(q), axis=1) < 1e-9 * top]
-        for j in free:
-            if not study.robot.revolute[j]:
-                continue  # breakpoints are angles (wrapped sums); a prismatic joint keeps its rule
-            v = np.sort(found[:, j])
-            clusters = np.split(v, np.flatnonzero(np.diff(v) >= 1e-6) + 1)  # values within 1e-6 rad
-            for c in (float(np.median(cl)) for cl in clusters if cl.size >= 2):
-                on = found[np.abs(found[:, j] - c) < 1e-6]
-                others = [i for i in free if i != j]
-                if others and np.ptp(on[:, others], axis=0).max() < 1e-3:
-                    continue  # an isolated configuration, not a plane: grading every joint toward it
-                    # would multiply the tensor rule for a set of measure zero in each direction
-                half = 0.5 * (hi[j] - lo[j])
-                for k in range(1, GRADING_LEVELS + 1):
-                    for x in (c - half * GRADING_RATIO**k, c + half * GRADING_RATIO**k):
-                        if lo[j] < x < hi[j]:
-                            cuts.setdefault(int(j), set()).add(round(float(x), 9))
-    return [Boundary((j,), tuple(sorted(wrap_angle(np.array(sorted(v))).tolist()))) for j, v in sorted(cuts.items())]
-
-
-def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: np.random.Generator) -> Any:
-    """Per component and joint, how many grid cells the features of a conditional density (the edges
-    and peaks of the scaled inputs, at J_ck(q) times their value) cross per pi rad of that joint, the
-    most over 64 sampled configurations; shape (len(components), n). The configuration rule needs
-    about a node per cell crossed before the mixture of conditional densities stops rippling."""
-    model, ws = study.errors, study.workspace
-    active = model.active
-    n = ws.n
-    if not active:
-        return np.zeros((len(components), n))
-    rows = [COMPONENTS.index(c) for c in components]
-    q = ws.sample(rng, 64)
-    reach = np.zeros(len(active))  # the furthest a feature of input k sits from 0
-    second = np.zeros(len(active))  # its second moment
-    for i, k in enumerate(active):
-        for d in model.choices(k):
-            lo, hi = d.support()
-            far = max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else abs(d.mean()) + 4 * d.std()
-            reach[i] = max(reach[i], far)
-            second[i] = max(second[i], d.var() + d.mean() ** 2)
-    jac = robot_rows(study, q, rows, active)  # (S, C, K)
-    width = np.minimum(2 * (np.abs(jac) * reach).sum(axis=2).max(axis=0),
-                       16 * np.sqrt((jac**2 * second).sum(axis=2).mean(axis=0)))  # fmt: skip
-    dx = np.maximum(width / (points - 1), 1e-300)  # (C,)
-    sweep = np.zeros((len(components), n))
-    h = 1e-5
-    for j in range(n):
-        assert ws.ranges is not None
-        if ws.ranges[j, 1] <= ws.ranges[j, 0]:
-            continue
-        step = np.zeros(n)
-        step[j] = h
-        djac = (robot_rows(study, q + step, rows, active) - robot_rows(study, q - step, rows, active)) / (2 * h)
-        rate = (np.abs(djac) * reach).sum(axis=2).max(axis=0)  # (C,)
-        sweep[:, j] = np.pi * rate / dx
-    return sweep
-
-
-def robot_rows(study: Study, q: Any, rows: list[int], active: list[int]) -> Any:
-    """The error Jacobian's ``rows`` and ``active`` columns at configurations q, (S, len(rows), K)."""
-    return study.robot.error_jacobian(q)[:, rows][:, :, active]

@@ -2,7 +2,7 @@
 
 The exact method evaluates prod_k phi_k(J_ck(q_m) w) at (nodes x frequencies) points. Each distinct
 input distribution gets a table of its centred cf psi(t) = exp(-i t mu) phi(t), smooth and slowly
-varying, on t = -h, 0, h, 2h, ... with h = 0.02 / sigma; :func:`robacc._kernels.mixture_cf_kernel`
+varying, on t = -h, 0, h, 2h, ... with h = 0.02 / sigma; :func:`robacc.propagation._kernels.mixture_cf_kernel`
 interpolates it with four-point Lagrange cubics (error about 0.023 h^4 E[(X - mu)^4] <= 1e-8),
 multiplies over the inputs, restores the node's phase exp(i w sum_k J_k mu_k) once, and sums over the
 weighted nodes, in parallel over frequencies. Tables grow on demand as higher frequencies are asked
@@ -22,8 +22,19 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from robacc import _kernels
 from robacc.distributions import Distribution, Normal
+from robacc.propagation import _kernels
+
+__all__ = [
+    "PIECE",
+    "SPACING",
+    "CFTables",
+    "Separated",
+    "mixture_cf",
+    "mixture_cf3",
+    "mixture_cf_lattice",
+    "separate",
+]
 
 #: table spacing in units of 1 / sigma
 SPACING = 0.02
@@ -48,8 +59,13 @@ class CFTables:
                 self.dists.append(d)
         self.h = np.array([SPACING / max(d.std(), 1e-300) for d in self.dists])
         self.mu = np.array([d.mean() for d in self.dists])
-        self.cap = np.array([math.ceil(d.cf_cutoff() / h) + 4 if math.isfinite(d.cf_cutoff()) else -1
-                             for d, h in zip(self.dists, self.h, strict=True)], dtype=np.int64)  # fmt: skip
+        self.cap = np.array(
+            [
+                math.ceil(d.cf_cutoff() / h) + 4 if math.isfinite(d.cf_cutoff()) else -1
+                for d, h in zip(self.dists, self.h, strict=True)
+            ],
+            dtype=np.int64,
+        )
         #: the variance of a normal distribution's row, NaN for the others (see :func:`separate`)
         self.normal_var = np.array([d.var() if type(d) is Normal else math.nan for d in self.dists])
         self._pack()
@@ -138,8 +154,12 @@ def separate(coef: NDArray[np.float64], table_of: NDArray[np.intp], tables: CFTa
         s = np.einsum("mdk,mek,mk->mde", coef, coef, var)
         gauss = np.stack([s[:, 0, 0], s[:, 1, 1], s[:, 2, 2], s[:, 0, 1], s[:, 0, 2], s[:, 1, 2]], axis=1)
         kept = np.where(normal[:, None, :], 0.0, coef)[:, :, rest]
-    return Separated(np.ascontiguousarray(kept), np.ascontiguousarray(table_of[:, rest]),
-                     np.ascontiguousarray(shift), np.ascontiguousarray(gauss))  # fmt: skip
+    return Separated(
+        np.ascontiguousarray(kept),
+        np.ascontiguousarray(table_of[:, rest]),
+        np.ascontiguousarray(shift),
+        np.ascontiguousarray(gauss),
+    )
 
 
 def _reach(tables: CFTables, table_of: NDArray[np.intp], scale: NDArray[np.float64], wmax: float) -> None:
@@ -157,9 +177,18 @@ def mixture_cf(
     _reach(tables, sep.table_of, np.abs(sep.coef), float(np.abs(w).max()) if w.size else 0.0)
     out = np.empty(w.shape, dtype=np.complex128)
     _kernels.mixture_cf_kernel(
-        np.ascontiguousarray(w, dtype=np.float64), weights, sep.coef, sep.shift, sep.gauss,
-        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
-    )  # fmt: skip
+        np.ascontiguousarray(w, dtype=np.float64),
+        weights,
+        sep.coef,
+        sep.shift,
+        sep.gauss,
+        sep.table_of,
+        tables.values,
+        tables.offset,
+        tables.length,
+        tables.h,
+        out,
+    )
     return out
 
 
@@ -170,9 +199,20 @@ def mixture_cf_lattice(
     _reach(tables, sep.table_of, np.abs(sep.coef), abs(k0 + count - 1) * dk)
     out = np.empty(count, dtype=np.complex128)
     _kernels.mixture_cf_lattice_kernel(
-        int(k0), int(count), float(dk), weights, sep.coef, sep.shift, sep.gauss,
-        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
-    )  # fmt: skip
+        int(k0),
+        int(count),
+        float(dk),
+        weights,
+        sep.coef,
+        sep.shift,
+        sep.gauss,
+        sep.table_of,
+        tables.values,
+        tables.offset,
+        tables.length,
+        tables.h,
+        out,
+    )
     return out
 
 
@@ -188,7 +228,16 @@ def mixture_cf3(
     )
     out = np.empty(w3.shape[0], dtype=np.complex128)
     _kernels.mixture_cf3_kernel(
-        np.ascontiguousarray(w3), weights, sep.coef, sep.shift, sep.gauss,
-        sep.table_of, tables.values, tables.offset, tables.length, tables.h, out,
-    )  # fmt: skip
+        np.ascontiguousarray(w3),
+        weights,
+        sep.coef,
+        sep.shift,
+        sep.gauss,
+        sep.table_of,
+        tables.values,
+        tables.offset,
+        tables.length,
+        tables.h,
+        out,
+    )
     return out

@@ -5,7 +5,7 @@ configuration. Its characteristic function is
 
     Phi(w) = sum_m omega_m prod_k phi_k(J_ck(q_m) w; q_m)                         (thesis eq 3.34, as cfs)
 
-with configuration nodes q_m and weights omega_m (:mod:`robacc.quadrature`; one node for a fixed
+with configuration nodes q_m and weights omega_m (:mod:`robacc.propagation.quadrature`; one node for a fixed
 configuration). Phi is inverted once:
 
 - **Cell averages.** The density is reported as its average over each grid cell of width dx. On a
@@ -47,11 +47,28 @@ from numpy.typing import NDArray
 from scipy import fft, special
 
 from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
-from robacc.errors import ErrorModel
+from robacc.exceptions import AccuracyWarning
 from robacc.kinematics import COMPONENTS
+from robacc.model import ErrorModel
 from robacc.propagation._cf import CFTables, Separated, mixture_cf, mixture_cf3, mixture_cf_lattice, separate
+from robacc.propagation.quadrature import ConfigurationNodes
 from robacc.propagation.result import ComponentResult, Envelope
-from robacc.quadrature import ConfigurationNodes
+
+__all__ = [
+    "CONFIG_CDF_TOL",
+    "ENVELOPE_DRAWS",
+    "ENVELOPE_POINTS",
+    "ENVELOPE_WORK",
+    "NARROW",
+    "RTOL_FIXED",
+    "RTOL_MIXTURE",
+    "TABLE_CAP",
+    "LinearCombination",
+    "density",
+    "envelope_probability",
+    "mixture_moments",
+    "propagate_exact",
+]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -62,10 +79,6 @@ NARROW = 1.0
 CONFIG_CDF_TOL = 2e-3
 #: the largest characteristic-function table (entries), which bounds the frequencies used
 TABLE_CAP = 1 << 22
-
-
-class AccuracyWarning(UserWarning):
-    """A requested accuracy could not be reached; the result carries its error estimate."""
 
 
 @dataclass
@@ -270,8 +283,18 @@ def density(
         pdf = np.zeros(points)
         pdf[points // 2] = 1.0 / (x[1] - x[0])
         edges = np.array([mean - width, mean, mean, mean + width])
-        return ComponentResult(name, x, pdf, mean, 0.0, 0.0, 3.0, edges, np.array([0.0, 0.0, 1.0, 1.0]),
-                               {"truncation": 0.0, "configuration": 0.0, "tail_mass": 0.0, "point_mass": True})  # fmt: skip
+        return ComponentResult(
+            name,
+            x,
+            pdf,
+            mean,
+            0.0,
+            0.0,
+            3.0,
+            edges,
+            np.array([0.0, 0.0, 1.0, 1.0]),
+            {"truncation": 0.0, "configuration": 0.0, "tail_mass": 0.0, "point_mass": True},
+        )
     if span is None:
         a, b = max(lo_sup, mean - 8 * sd), min(hi_sup, mean + 8 * sd)
     else:
@@ -538,7 +561,9 @@ def envelope_probability(lin3: LinearCombination, radius: float, atol: float = 1
     def parseval(kmax: NDArray[np.int_]) -> float:
         """(1/V) sum Phi_3 B over the lattice |k_d| <= kmax[d], by its half k > 0 (Phi(-w) is the
         conjugate of Phi(w)), in slabs of k_x of at most ~2^19 points (bounded memory)."""
-        grid_y, grid_z = np.meshgrid(np.arange(-kmax[1], kmax[1] + 1), np.arange(-kmax[2], kmax[2] + 1), indexing="ij")
+        grid_y, grid_z = np.meshgrid(
+            np.arange(-kmax[1], kmax[1] + 1), np.arange(-kmax[2], kmax[2] + 1), indexing="ij"
+        )
         gy, gz = grid_y.ravel(), grid_z.ravel()
         upper = (gy > 0) | ((gy == 0) & (gz >= 0))  # the half of the k_x = 0 plane
         per = max(1, (1 << 19) // gy.size)

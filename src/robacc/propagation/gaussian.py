@@ -13,7 +13,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robacc.errors import ErrorModel
+from robacc.model import ErrorModel
+
+__all__ = ["covariance", "ellipsoid"]
 
 FloatArray = NDArray[np.float64]
 

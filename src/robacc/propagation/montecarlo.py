@@ -32,29 +32,38 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from robacc import _kernels
-from robacc.errors import ErrorModel
-from robacc.kinematics import COMPONENTS, Robot, SerialArm
+from robacc.kinematics import COMPONENTS, Robot, SerialArm, rotation_vectors
+from robacc.kinematics._kernels import pose_error_kernel
+from robacc.model import ErrorModel, Workspace
+from robacc.propagation._kernels import accumulate_kernel
 from robacc.propagation.result import ComponentResult, Envelope
-from robacc.workspace import Workspace
+
+__all__ = [
+    "BINS",
+    "BLOCK",
+    "CHUNK_BLOCKS",
+    "PILOT",
+    "PILOT_KEY",
+    "POWERS",
+    "Accumulator",
+    "BlockTask",
+    "Tally",
+    "central_moments",
+    "error_blocks",
+    "evaluate_block",
+    "evaluator",
+    "moment_standard_errors",
+    "pilot",
+    "pose_errors_numpy",
+    "propagate_montecarlo",
+    "sample_block",
+    "tally_blocks",
+]
 
 FloatArray = NDArray[np.float64]
 BLOCK = 65_536
 T = TypeVar("T")
 BINS = 1 << 15
-
-
-def rotation_vectors(r: FloatArray) -> FloatArray:
-    """Rotation vectors (axis times angle) of rotation matrices (..., 3, 3); stable at small angles."""
-    vee = 0.5 * np.stack(
-        [r[..., 2, 1] - r[..., 1, 2], r[..., 0, 2] - r[..., 2, 0], r[..., 1, 0] - r[..., 0, 1]], -1
-    )
-    s = np.linalg.norm(vee, axis=-1)
-    c = 0.5 * (np.trace(r, axis1=-2, axis2=-1) - 1.0)
-    angle = np.arctan2(s, c)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        scale = np.where(s > 1e-8, angle / s, 1.0 + s * s / 6.0)
-    return vee * scale[..., None]
 
 
 def sample_block(
@@ -70,7 +79,9 @@ def sample_block(
 _PARALLEL = threading.Lock()
 
 
-def evaluator(robot: SerialArm, ws: Workspace, linear: bool) -> Callable[[FloatArray, FloatArray], FloatArray]:
+def evaluator(
+    robot: SerialArm, ws: Workspace, linear: bool
+) -> Callable[[FloatArray, FloatArray], FloatArray]:
     """The function (q (size, n), e (size, 5n)) -> the six errors (size, 6) for blocks of one run: J e
     for the first-order model, else the nonlinear pose difference (position, rotation vector). What
     every block shares (a fixed configuration's nominal pose or Jacobian) is computed here, once.
@@ -100,8 +111,16 @@ def evaluator(robot: SerialArm, ws: Workspace, linear: bool) -> Callable[[FloatA
 
         def nonlinear(q: FloatArray, e: FloatArray) -> FloatArray:
             out = np.empty((6, q.shape[0])).T  # component by component: each one is tallied alone
-            _kernels.pose_error_kernel(np.ascontiguousarray(q) if fixed is None else fixed, robot.params, e,
-                                       robot.revolute, robot.base, robot.tool, nominal, out)  # fmt: skip
+            pose_error_kernel(
+                np.ascontiguousarray(q) if fixed is None else fixed,
+                robot.params,
+                e,
+                robot.revolute,
+                robot.base,
+                robot.tool,
+                nominal,
+                out,
+            )
             return out
 
         return nonlinear
@@ -121,7 +140,7 @@ def evaluate_block(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray
 
 def pose_errors_numpy(robot: SerialArm, ws: Workspace, q: FloatArray, e: FloatArray) -> FloatArray:
     """The nonlinear pose errors (size, 6) of any arm in numpy: the reference the compiled
-    :func:`robacc._kernels.pose_error_kernel` is tested against, and the path for a URDF chain."""
+    :func:`robacc.kinematics._kernels.pose_error_kernel` is tested against, and the path for a URDF chain."""
     size = q.shape[0]
     nominal = np.broadcast_to(robot.fkine(ws.q), (size, 4, 4)) if ws.q is not None else robot.fkine(q)
     actual = robot.fkine(q, robot.params + e.reshape(size, *robot.params.shape))
@@ -138,8 +157,9 @@ def central_moments(raw: FloatArray) -> FloatArray:
     """Central moments mu_0..mu_P (P + 1,) from the raw moments a_1..a_P (P,) about any centre:
     mu_k = sum_j C(k, j) a_j (-a_1)^(k - j), a_0 = 1."""
     a = np.concatenate([[1.0], raw])
-    return np.array([math.fsum(math.comb(k, j) * a[j] * (-a[1]) ** (k - j) for j in range(k + 1))
-                     for k in range(a.size)])  # fmt: skip
+    return np.array(
+        [math.fsum(math.comb(k, j) * a[j] * (-a[1]) ** (k - j) for j in range(k + 1)) for k in range(a.size)]
+    )
 
 
 def moment_standard_errors(mu: FloatArray, n: int) -> dict[str, float]:
@@ -155,8 +175,13 @@ def moment_standard_errors(mu: FloatArray, n: int) -> dict[str, float]:
         return {"mean": 0.0, "std": 0.0, "skewness": 0.0, "kurtosis": 0.0}
 
     def cov(r: int, t: int) -> float:
-        return (m[r + t] - m[r] * m[t] - r * m[r - 1] * m[t + 1] - t * m[r + 1] * m[t - 1]
-                + r * t * m[r - 1] * m[t - 1] * m[2])  # fmt: skip
+        return (
+            m[r + t]
+            - m[r] * m[t]
+            - r * m[r - 1] * m[t + 1]
+            - t * m[r + 1] * m[t - 1]
+            + r * t * m[r - 1] * m[t - 1] * m[2]
+        )
 
     sigma = np.array([[cov(r, t) for t in (2, 3, 4)] for r in (2, 3, 4)])
     grads = {
@@ -214,9 +239,12 @@ class Accumulator:
         dx = x[1] - x[0]
         out_edges = np.concatenate([x - dx / 2, [x[-1] + dx / 2]])
         pdf = np.diff(np.interp(out_edges, edges_fine, cdf_fine)) / dx
-        se: dict[str, Any] = {"samples": self.n, **moment_standard_errors(mu, self.n),
-                              "histogram_bin": (self.hi - self.lo) / BINS,
-                              "outside_histogram": int(self.counts[0] + self.counts[-1])}  # fmt: skip
+        se: dict[str, Any] = {
+            "samples": self.n,
+            **moment_standard_errors(mu, self.n),
+            "histogram_bin": (self.hi - self.lo) / BINS,
+            "outside_histogram": int(self.counts[0] + self.counts[-1]),
+        }
         return ComponentResult(
             name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se}
         )
@@ -324,10 +352,12 @@ def tally_blocks(task: BlockTask, on_block: Callable[[int], None] | None = None)
     size, inside = np.zeros(nb, dtype=np.int64), np.zeros(nb, dtype=np.int64)
     counts = np.zeros((nc, BINS + 2), dtype=np.int64)
     blocks = range(task.start, task.stop)
-    for b, (y, _) in enumerate(error_blocks(task.robot, task.ws, task.model, task.samples, task.seed, task.linear, blocks)):
+    for b, (y, _) in enumerate(
+        error_blocks(task.robot, task.ws, task.model, task.samples, task.seed, task.linear, blocks)
+    ):
         for c, r in enumerate(task.rows):
             centre, lo, hi = task.pilot[c]
-            vmin[b, c], vmax[b, c] = _kernels.accumulate_kernel(
+            vmin[b, c], vmax[b, c] = accumulate_kernel(
                 np.ascontiguousarray(y[:, r]), centre, lo, hi, BINS, sums[b, c], counts[c]
             )
         size[b] = y.shape[0]
@@ -335,8 +365,15 @@ def tally_blocks(task: BlockTask, on_block: Callable[[int], None] | None = None)
             inside[b] = int(np.count_nonzero(np.einsum("ij,ij->i", y[:, :3], y[:, :3]) <= task.envelope**2))
         if on_block is not None:
             on_block(y.shape[0])
-    return {"start": np.array(task.start), "sums": sums, "vmin": vmin, "vmax": vmax, "size": size,
-            "inside": inside, "counts": counts}  # fmt: skip
+    return {
+        "start": np.array(task.start),
+        "sums": sums,
+        "vmin": vmin,
+        "vmax": vmax,
+        "size": size,
+        "inside": inside,
+        "counts": counts,
+    }
 
 
 class Tally:
@@ -351,8 +388,13 @@ class Tally:
     def add(self, arrays: dict[str, np.ndarray]) -> None:
         start = int(arrays["start"])
         for b in range(arrays["size"].shape[0]):
-            self.blocks[start + b] = (arrays["sums"][b], arrays["vmin"][b], arrays["vmax"][b],
-                                      int(arrays["size"][b]), int(arrays["inside"][b]))  # fmt: skip
+            self.blocks[start + b] = (
+                arrays["sums"][b],
+                arrays["vmin"][b],
+                arrays["vmax"][b],
+                int(arrays["size"][b]),
+                int(arrays["inside"][b]),
+            )
         self.counts += arrays["counts"]
 
     @property
@@ -364,7 +406,9 @@ class Tally:
         sums = np.array([self.blocks[b][0] for b in order])  # (B, C, POWERS)
         out = []
         for c, (centre, lo, hi) in enumerate(self.pilot):
-            acc = Accumulator(float(centre), float(lo), float(hi), n=self.samples, counts=self.counts[c].copy())
+            acc = Accumulator(
+                float(centre), float(lo), float(hi), n=self.samples, counts=self.counts[c].copy()
+            )
             acc.sums = np.array([math.fsum(sums[:, c, k]) for k in range(POWERS)])
             acc.vmin = float(min(self.blocks[b][1][c] for b in order))
             acc.vmax = float(max(self.blocks[b][2][c] for b in order))
@@ -414,8 +458,12 @@ def propagate_montecarlo(
     # never wait at a chunk's end
     local = store is None and scheduler is None and chunk_blocks is None
     step = nblocks if local else max(1, int(chunk_blocks or CHUNK_BLOCKS))
-    tasks = [BlockTask(robot, ws, model, tuple(rows), samples, seed, linear, envelope, centre, b, min(b + step, nblocks))
-             for b in range(0, nblocks, step)]  # fmt: skip
+    tasks = [
+        BlockTask(
+            robot, ws, model, tuple(rows), samples, seed, linear, envelope, centre, b, min(b + step, nblocks)
+        )
+        for b in range(0, nblocks, step)
+    ]
     tally = Tally(centre)
 
     def report(i: int) -> None:
@@ -425,8 +473,14 @@ def propagate_montecarlo(
 
     # the one local chunk reports after each block; chunks elsewhere (picklable) after each chunk
     func = functools.partial(tally_blocks, on_block=progress) if local else tally_blocks
-    run_chunks(func, tasks, lambda i, arrays: tally.add(arrays), store=store, scheduler=scheduler,
-               progress=None if local else report)  # fmt: skip
+    run_chunks(
+        func,
+        tasks,
+        lambda i, arrays: tally.add(arrays),
+        store=store,
+        scheduler=scheduler,
+        progress=None if local else report,
+    )
     acc = tally.accumulators()
     results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
     done = tally.samples

@@ -162,8 +162,11 @@ class Result:
             q_se = c.quantile_standard_errors(self.quantile_levels)
             if q_se is not None:
                 se = c.error["standard_error"]
-                entry["standard_error"] = {"mean": se["mean"] / s, "std": se["std"] / s,
-                                           "quantiles": {_level(p): v / s for p, v in q_se.items()}}  # fmt: skip
+                entry["standard_error"] = {
+                    "mean": se["mean"] / s,
+                    "std": se["std"] / s,
+                    "quantiles": {_level(p): v / s for p, v in q_se.items()},
+                }
             out["components"][name] = entry
         if self.envelope is not None:
             out["envelope"] = {

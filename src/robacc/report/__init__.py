@@ -1,1 +1,3 @@
 """Writing results: CSV and JSON files (atomically), and figures."""
+
+__all__ = []

@@ -8,21 +8,42 @@ from typing import Any
 
 import numpy as np
 
+from robacc._files import write_atomic
 from robacc.analysis import pointwise as pw
-from robacc.exceptions import InputError
-from robacc.report.files import csv_text, json_text, write_atomic
+from robacc.model import Study
 from robacc.report.plots import band_figure, bar_figure, cartesian_figure, map_figure
-from robacc.study import Study
+from robacc.report.text import csv_text, json_text
 from robacc.units import Units
+
+__all__ = [
+    "calibration_summary",
+    "densify",
+    "joint_kinds",
+    "write_compensation",
+    "write_map",
+    "write_sensitivity",
+    "write_trajectory",
+]
 
 
 def joint_kinds(study: Study) -> list[str]:
     return ["angle" if r else "length" for r in study.robot.revolute]
 
 
-def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: float, envelope: float | None,
-              quiet: bool, average: bool = False, scheduler: Any = None, resume: bool = False,
-              chunk: int = pw.CHUNK_ROWS) -> list[Path]:  # fmt: skip
+def write_map(
+    study: Study,
+    over: list[int],
+    steps: int,
+    out: Path,
+    *,
+    level: float,
+    envelope: float | None,
+    quiet: bool,
+    average: bool = False,
+    scheduler: Any = None,
+    resume: bool = False,
+    chunk: int = pw.CHUNK_ROWS,
+) -> list[Path]:
     """Heat maps, per component, of mean, std and quantile over the joints and over the reached
     Cartesian positions (and of the envelope probability), then map.csv. With ``average`` the other
     joints are random over the study's ranges at each grid point instead of held mid-range.
@@ -35,12 +56,30 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
 
     q, axes = pw.grid_configurations(study, over, steps)
     others = tuple(j for j in range(study.robot.n) if j not in over) if average else ()
-    identity = {"job": "map", "study": fingerprint(study), "over": over, "steps": steps, "level": level,
-                "envelope": envelope, "average": average, "chunk": chunk}  # fmt: skip
+    identity = {
+        "job": "map",
+        "study": fingerprint(study),
+        "over": over,
+        "steps": steps,
+        "level": level,
+        "envelope": envelope,
+        "average": average,
+        "chunk": chunk,
+    }
     (out / "map.csv").unlink(missing_ok=True)
     store = ChunkStore(out, "map", identity, resume=resume)
-    res = pw.pointwise(study, q, levels=(level,), envelope=envelope, quiet=quiet, desc="map", average=others,
-                       chunk=chunk, scheduler=scheduler, store=store)  # fmt: skip
+    res = pw.pointwise(
+        study,
+        q,
+        levels=(level,),
+        envelope=envelope,
+        quiet=quiet,
+        desc="map",
+        average=others,
+        chunk=chunk,
+        scheduler=scheduler,
+        store=store,
+    )
     u = study.units
     header, cols = pw.table_columns(res, u, joint_kinds(study))
     files: list[Path] = []
@@ -53,42 +92,41 @@ def write_map(study: Study, over: list[int], steps: int, out: Path, *, level: fl
         kind = Units.kind_of_component(c)
         for stat, values in (("mean", res.mean[c]), ("std", res.std[c]), (f"q{level:g}", res.quantile[c])):
             v = u.from_si(values, kind)
-            files.append(map_figure(out / f"map_{c}_{stat}.png", ax_si, ax_labels, v, f"{c} {stat} [{unit}]",
-                                    f"{study.robot.name}: {stat} of {c}"))  # fmt: skip
-        files.append(cartesian_figure(out / f"map_{c}_xy.png", xyz, u.from_si(res.std[c], kind), u.length,
-                                      f"{c} std [{unit}]", f"{study.robot.name}: std of {c} where the tool is"))  # fmt: skip
+            files.append(
+                map_figure(
+                    out / f"map_{c}_{stat}.png",
+                    ax_si,
+                    ax_labels,
+                    v,
+                    f"{c} {stat} [{unit}]",
+                    f"{study.robot.name}: {stat} of {c}",
+                )
+            )
+        files.append(
+            cartesian_figure(
+                out / f"map_{c}_xy.png",
+                xyz,
+                u.from_si(res.std[c], kind),
+                u.length,
+                f"{c} std [{unit}]",
+                f"{study.robot.name}: std of {c} where the tool is",
+            )
+        )
     if res.envelope is not None:
         r = u.from_si(res.radius, "length")
-        files.append(map_figure(out / "map_envelope.png", ax_si, ax_labels, res.envelope,
-                                f"P(|dP| <= {r:g} {u.length})", f"{study.robot.name}: envelope probability"))  # fmt: skip
+        files.append(
+            map_figure(
+                out / "map_envelope.png",
+                ax_si,
+                ax_labels,
+                res.envelope,
+                f"P(|dP| <= {r:g} {u.length})",
+                f"{study.robot.name}: envelope probability",
+            )
+        )
     files.insert(0, write_atomic(out / "map.csv", csv_text(header, cols)))
     store.remove()
     return files
-
-
-def read_numbers(path: Path, columns: list[str]) -> np.ndarray:
-    """The named columns of a CSV file with a header row, as floats (rows, columns), by the reader
-    ``robacc fit`` uses (a missing column, a non-number or a non-finite value names file, column, line)."""
-    from robacc.fitting import read_csv_columns
-
-    data = read_csv_columns(path, columns)
-    return np.stack([data[c] for c in columns], axis=1)
-
-
-def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
-    """Joint waypoints (SI) from a CSV with columns q1..qn (study units), one row per waypoint."""
-    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)])
-    if raw.shape[0] < 2:
-        raise InputError("a path needs at least two waypoints", file=str(path))
-    return np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
-
-
-def read_measurements(path: Path, n: int, units: Units, kinds: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """Configurations (M, n) and measured tool positions (M, 3), SI, from a CSV with columns
-    q1..qn, x, y, z in ``units``."""
-    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)] + ["x", "y", "z"])
-    q = np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
-    return q, units.to_si(raw[:, n:], "length")
 
 
 def densify(waypoints: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
@@ -102,8 +140,9 @@ def densify(waypoints: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
     return q, s
 
 
-def write_trajectory(study: Study, waypoints: np.ndarray, steps: int, out: Path, *, level: float,
-                     quiet: bool) -> list[Path]:  # fmt: skip
+def write_trajectory(
+    study: Study, waypoints: np.ndarray, steps: int, out: Path, *, level: float, quiet: bool
+) -> list[Path]:
     """trajectory.csv (s, q, x, y, z, per component mean, std, low and high quantile) and a band plot
     per component (the central ``level`` interval)."""
     q, s = densify(waypoints, steps)
@@ -119,9 +158,18 @@ def write_trajectory(study: Study, waypoints: np.ndarray, steps: int, out: Path,
     files = [write_atomic(out / "trajectory.csv", csv_text(["s", *header], [s, *cols]))]
     for c in res.mean:
         kind = Units.kind_of_component(c)
-        files.append(band_figure(out / f"trajectory_{c}.png", s, u.from_si(res.mean[c], kind), u.from_si(low[c], kind),
-                                 u.from_si(high[c], kind), f"{c} [{u.of_component(c)}]",
-                                 f"central {100 * level:g}% interval", f"{study.robot.name}: {c} along the path"))  # fmt: skip
+        files.append(
+            band_figure(
+                out / f"trajectory_{c}.png",
+                s,
+                u.from_si(res.mean[c], kind),
+                u.from_si(low[c], kind),
+                u.from_si(high[c], kind),
+                f"{c} [{u.of_component(c)}]",
+                f"central {100 * level:g}% interval",
+                f"{study.robot.name}: {c} along the path",
+            )
+        )
     return files
 
 
@@ -132,14 +180,18 @@ def write_sensitivity(study: Study, out: Path | None, *, tails: bool, level: flo
     u = study.units
     lines = []
     for c in s.variance_share:
-        lines.append(f"{c}: std {u.from_si(np.sqrt(s.variance[c]), Units.kind_of_component(c)):.4g} "
-                     f"{u.of_component(c)}; share of the variance (and change of the {level:g} quantile without it)")  # fmt: skip
+        lines.append(
+            f"{c}: std {u.from_si(np.sqrt(s.variance[c]), Units.kind_of_component(c)):.4g} "
+            f"{u.of_component(c)}; share of the variance (and change of the {level:g} quantile without it)"
+        )
         for label, share, tail in s.ranked(c)[:10]:
             kind = Units.kind_of_component(c)
             extra = "" if tail is None else f"   {u.from_si(tail, kind):+.4g} {u.of_component(c)}"
             lines.append(f"  {label:<8} {100 * share:6.2f} %{extra}")
         if s.configuration_share[c] > 0:
-            lines.append(f"  {'(configuration: spread of the conditional means)':<8} {100 * s.configuration_share[c]:6.2f} %")
+            lines.append(
+                f"  {'(configuration: spread of the conditional means)':<8} {100 * s.configuration_share[c]:6.2f} %"
+            )
     files: list[Path] = []
     if out is not None:
         header, rows = sensitivity_rows(s, u)
@@ -147,12 +199,20 @@ def write_sensitivity(study: Study, out: Path | None, *, tails: bool, level: flo
         files.append(write_atomic(out / "sensitivity.csv", text))
         for c in s.variance_share:
             ranked = s.ranked(c)[:15]
-            files.append(bar_figure(out / f"sensitivity_{c}.png", [r[0] for r in ranked],
-                                    np.array([r[1] for r in ranked]), f"{study.robot.name}: who makes {c}"))  # fmt: skip
+            files.append(
+                bar_figure(
+                    out / f"sensitivity_{c}.png",
+                    [r[0] for r in ranked],
+                    np.array([r[1] for r in ranked]),
+                    f"{study.robot.name}: who makes {c}",
+                )
+            )
     return "\n".join(lines), files
 
 
-def write_compensation(study: Study, by: tuple[int, ...] | None, cells: int, out: Path | None) -> tuple[str, list[Path]]:
+def write_compensation(
+    study: Study, by: tuple[int, ...] | None, cells: int, out: Path | None
+) -> tuple[str, list[Path]]:
     from robacc.analysis.compensation import compensate, compensation_rows
 
     c = compensate(study, by, cells)
@@ -170,25 +230,37 @@ def write_compensation(study: Study, by: tuple[int, ...] | None, cells: int, out
     if out is not None:
         header, rows = compensation_rows(c, u, joint_kinds(study))
         files.append(write_atomic(out / "compensation.csv", csv_text(header, list(zip(*rows, strict=True)))))
-        files.append(write_atomic(out / "compensation.json", json_text({
-            "by": [f"q{j + 1}" for j in c.by], "rms_before": u.from_si(c.rms_before, "length"),
-            "rms_after": u.from_si(c.rms_after, "length"), "level": c.level,
-            "radius_before": u.from_si(c.radius_before, "length"), "radius_after": u.from_si(c.radius_after, "length"),
-            "radius_standard_error": u.from_si(c.radius_se, "length"), "units": {"length": u.length, "angle": u.angle},
-        })))  # fmt: skip
+        files.append(
+            write_atomic(
+                out / "compensation.json",
+                json_text(
+                    {
+                        "by": [f"q{j + 1}" for j in c.by],
+                        "rms_before": u.from_si(c.rms_before, "length"),
+                        "rms_after": u.from_si(c.rms_after, "length"),
+                        "level": c.level,
+                        "radius_before": u.from_si(c.radius_before, "length"),
+                        "radius_after": u.from_si(c.radius_after, "length"),
+                        "radius_standard_error": u.from_si(c.radius_se, "length"),
+                        "units": {"length": u.length, "angle": u.angle},
+                    }
+                ),
+            )
+        )
     return text, files
 
 
 def calibration_summary(cal: Any, units: Units) -> dict[str, Any]:
-    from robacc.errors import parameter_label
+    from robacc.model import parameter_label
 
     sd = np.sqrt(np.maximum(np.diag(cal.covariance), 0.0))
     rows = []
     for k, (e, s) in enumerate(zip(cal.errors, sd, strict=True)):
         label = parameter_label(k, cal.robot.parameters)
         kind = Units.kind_of_parameter(label.rstrip("0123456789"))
-        rows.append({"parameter": label, "error": units.from_si(float(e), kind),
-                     "std": units.from_si(float(s), kind)})  # fmt: skip
+        rows.append(
+            {"parameter": label, "error": units.from_si(float(e), kind), "std": units.from_si(float(s), kind)}
+        )
     return {
         "identifiable": cal.rank,
         "unidentifiable": cal.unidentifiable,

@@ -11,7 +11,9 @@ from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
-from robacc.study import Study
+from robacc.model import Study
+
+__all__ = ["report_html"]
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 70em; color: #222; }
@@ -26,8 +28,11 @@ figure { display: inline-block; margin: 0.5em; } figure img { max-width: 32em; b
 
 def _table(header: list[str], rows: list[list[Any]], cls: str = "") -> str:
     head = "".join(f'<th class="{"l" if i == 0 else ""}">{html.escape(h)}</th>' for i, h in enumerate(header))
+
     def cells(r: list[Any]) -> str:
-        return "".join(f'<td class="{"l" if i == 0 else ""}">{html.escape(_fmt(v))}</td>' for i, v in enumerate(r))
+        return "".join(
+            f'<td class="{"l" if i == 0 else ""}">{html.escape(_fmt(v))}</td>' for i, v in enumerate(r)
+        )
 
     body = "".join(f"<tr>{cells(r)}</tr>" for r in rows)
     return f'<table class="{cls}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
@@ -57,15 +62,21 @@ def _image(path: Path) -> str:
 def report_html(study: Study, summary: dict[str, Any], figures: list[Path], seconds: float) -> str:
     """The page's text, from the study, the run's summary (``summary.json``'s content) and figures."""
     u = study.units
-    parts = [f"<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>robacc report: "
-             f"{html.escape(study.robot.name)}</title><style>{_STYLE}</style></head><body>",
-             f"<h1>robacc report: {html.escape(study.robot.name)}</h1>"]  # fmt: skip
+    parts = [
+        f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>robacc report: '
+        f"{html.escape(study.robot.name)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>robacc report: {html.escape(study.robot.name)}</h1>",
+    ]
     src = f" from {html.escape(str(study.path))}" if study.path else ""
-    parts.append(f'<p class="note">Accuracy analysis{src}. Lengths in {u.length}, angles in {u.angle}. Exact: the '
-                 "first-order model without sampling error; Gaussian: every error replaced by a normal of the "
-                 "same mean and variance (Wu).</p>")  # fmt: skip
-    parts.append("<h2 id=\"study\">Study</h2><pre>" + html.escape(study.describe()) + "</pre>")
-    parts.append("<h2 id=\"robot\">Robot</h2><pre>" + html.escape(study.robot.table(u.length, u.angle)) + "</pre>")
+    parts.append(
+        f'<p class="note">Accuracy analysis{src}. Lengths in {u.length}, angles in {u.angle}. Exact: the '
+        "first-order model without sampling error; Gaussian: every error replaced by a normal of the "
+        "same mean and variance (Wu).</p>"
+    )
+    parts.append('<h2 id="study">Study</h2><pre>' + html.escape(study.describe()) + "</pre>")
+    parts.append(
+        '<h2 id="robot">Robot</h2><pre>' + html.escape(study.robot.table(u.length, u.angle)) + "</pre>"
+    )
     parts.append('<h2 id="components">Components</h2>')
     gauss = summary.get("gaussian", {})
     comparison = summary.get("comparison", {})
@@ -78,26 +89,75 @@ def report_html(study: Study, summary: dict[str, Any], figures: list[Path], seco
         lo, hi = (levels[0], levels[-1]) if levels else ("", "")
         g = gauss.get(name, {})
         gq = g.get("quantiles", {})
-        rows.append([name, u.of_component(name), comp.get("mean"), g.get("mean"), comp.get("std"), g.get("std"),
-                     q.get(lo), gq.get(lo), q.get(hi), gq.get(hi), comparison.get(name, {}).get("ks"),
-                     _with_se(mc.get(name), "mean"), _with_se(mc.get(name), "std")])  # fmt: skip
+        rows.append(
+            [
+                name,
+                u.of_component(name),
+                comp.get("mean"),
+                g.get("mean"),
+                comp.get("std"),
+                g.get("std"),
+                q.get(lo),
+                gq.get(lo),
+                q.get(hi),
+                gq.get(hi),
+                comparison.get(name, {}).get("ks"),
+                _with_se(mc.get(name), "mean"),
+                _with_se(mc.get(name), "std"),
+            ]
+        )
     lo_label, hi_label = (levels[0], levels[-1]) if levels else ("", "")
-    parts.append(_table(["component", "unit", "mean", "mean (Gaussian)", "std", "std (Gaussian)",
-                         f"q {lo_label}", f"q {lo_label} (Gaussian)", f"q {hi_label}", f"q {hi_label} (Gaussian)",
-                         "KS exact vs Gaussian", "mean (Monte Carlo)", "std (Monte Carlo)"], rows, "components"))  # fmt: skip
+    parts.append(
+        _table(
+            [
+                "component",
+                "unit",
+                "mean",
+                "mean (Gaussian)",
+                "std",
+                "std (Gaussian)",
+                f"q {lo_label}",
+                f"q {lo_label} (Gaussian)",
+                f"q {hi_label}",
+                f"q {hi_label} (Gaussian)",
+                "KS exact vs Gaussian",
+                "mean (Monte Carlo)",
+                "std (Monte Carlo)",
+            ],
+            rows,
+            "components",
+        )
+    )
     env = summary.get("envelope")
     if env:
         parts.append('<h2 id="envelope">Envelope</h2>')
-        row = [f"{env.get('radius')} {u.length}", env.get("probability"), env.get("error"),
-               _with_se(summary.get("montecarlo", {}).get("envelope"), "probability")]  # fmt: skip
+        row = [
+            f"{env.get('radius')} {u.length}",
+            env.get("probability"),
+            env.get("error"),
+            _with_se(summary.get("montecarlo", {}).get("envelope"), "probability"),
+        ]
         parts.append(_table(["radius", "P(|dP| <= radius)", "error", "Monte Carlo"], [row], "envelope"))
     if figures:
-        parts.append('<h2 id="figures">Figures</h2><div class="figures">' + "".join(_image(p) for p in figures) + "</div>")
+        parts.append(
+            '<h2 id="figures">Figures</h2><div class="figures">'
+            + "".join(_image(p) for p in figures)
+            + "</div>"
+        )
     versions = {p: _version(p) for p in ("robacc", "numpy", "scipy", "numba", "matplotlib")}
     parts.append('<h2 id="run">Run</h2>')
-    parts.append(_table(["item", "value"], [["total time [s]", seconds], ["python", platform.python_version()],
-                                            ["machine", platform.machine()], *[[k, v] for k, v in versions.items()]],
-                        "run"))  # fmt: skip
+    parts.append(
+        _table(
+            ["item", "value"],
+            [
+                ["total time [s]", seconds],
+                ["python", platform.python_version()],
+                ["machine", platform.machine()],
+                *[[k, v] for k, v in versions.items()],
+            ],
+            "run",
+        )
+    )
     parts.append("</body></html>\n")
     return "\n".join(parts)
 

@@ -7,6 +7,10 @@ from typing import Any
 
 import numpy as np
 
+from robacc.analysis.fitting import RegionFit
+
+__all__ = ["band_figure", "bar_figure", "cartesian_figure", "component_figure", "map_figure", "plot_fits"]
+
 
 def _pyplot() -> Any:
     import matplotlib
@@ -64,7 +68,12 @@ def _save(fig: Any, path: str | Path) -> Path:
 
 
 def map_figure(
-    path: str | Path, axes: list[np.ndarray], axis_labels: list[str], values: np.ndarray, label: str, title: str
+    path: str | Path,
+    axes: list[np.ndarray],
+    axis_labels: list[str],
+    values: np.ndarray,
+    label: str,
+    title: str,
 ) -> Path:
     """A line over one joint, or a heat map with a colour bar over two (values shaped like the grid)."""
     plt = _pyplot()
@@ -83,7 +92,9 @@ def map_figure(
     return _save(fig, path)
 
 
-def cartesian_figure(path: str | Path, xyz: np.ndarray, values: np.ndarray, unit: str, label: str, title: str) -> Path:
+def cartesian_figure(
+    path: str | Path, xyz: np.ndarray, values: np.ndarray, unit: str, label: str, title: str
+) -> Path:
     """Tool positions (x, y in the base frame, z as marker order) coloured by ``values``."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.8), layout="constrained")
@@ -97,7 +108,14 @@ def cartesian_figure(path: str | Path, xyz: np.ndarray, values: np.ndarray, unit
 
 
 def band_figure(
-    path: str | Path, s: np.ndarray, mean: np.ndarray, lo: np.ndarray, hi: np.ndarray, label: str, band: str, title: str
+    path: str | Path,
+    s: np.ndarray,
+    mean: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    label: str,
+    band: str,
+    title: str,
 ) -> Path:
     """The mean of a component along a path with a quantile band."""
     plt = _pyplot()
@@ -120,3 +138,40 @@ def bar_figure(path: str | Path, labels: list[str], shares: np.ndarray, title: s
     ax.set_xlabel("share of the variance [%]")
     ax.set_title(title, fontsize=10)
     return _save(fig, path)
+
+
+def plot_fits(fits: list[RegionFit], path: str | Path, title: str, unit: str) -> Path:
+    """Histogram of each region's measurements with its fitted density (goodness of fit at a glance)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cols = min(3, len(fits))
+    rows = -(-len(fits) // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False, layout="constrained"
+    )
+    for ax, f in zip(axes.flat, fits, strict=False):
+        ax.hist(
+            f.samples,
+            bins="auto",
+            density=True,
+            color="0.8",
+            edgecolor="0.5",
+            label=f"measured (n = {f.samples.size})",
+        )
+        x = np.linspace(f.dist.lo, f.dist.hi, 400)
+        ax.plot(x, f.dist.pdf(x), "C0", lw=2, label=f"beta({f.dist.r:.3g}, {f.dist.s:.3g})")
+        where = "all" if not np.isfinite(f.lo) else f"[{f.lo:g}, {f.hi:g})"
+        ax.set_title(f"{where}: KS = {f.ks_statistic:.3f}, p = {f.ks_pvalue:.2g}", fontsize=9)
+        ax.set_xlabel(f"error [{unit}]")
+        ax.set_ylabel(f"density [1/{unit}]")
+        ax.legend(fontsize=7)
+    for ax in list(axes.flat)[len(fits) :]:
+        ax.set_visible(False)
+    fig.suptitle(title)
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out

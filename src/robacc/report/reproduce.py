@@ -16,11 +16,14 @@ from pathlib import Path
 from typing import Any
 
 from robacc import thesis
+from robacc._files import write_atomic
+from robacc.exceptions import AccuracyWarning
 from robacc.progress import progress
-from robacc.propagation.exact import AccuracyWarning
-from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.plots import component_figure
+from robacc.report.text import csv_text, json_text
 from robacc.units import Units
+
+__all__ = ["SI", "TAIL", "figures_table", "reproduce_thesis"]
 
 #: the thesis programs' units
 SI = Units("m", "rad")
@@ -40,7 +43,9 @@ def reproduce_thesis(
     rows of figures.json."""
     out_dir = Path(out)
     figs = [f for f in thesis.figures(chapters) if domains is None or f.domain in domains]
-    runs = sorted({(f.chapter, f.domain) for f in figs}, key=lambda cd: (cd[0], list(thesis.DOMAINS).index(cd[1])))
+    runs = sorted(
+        {(f.chapter, f.domain) for f in figs}, key=lambda cd: (cd[0], list(thesis.DOMAINS).index(cd[1]))
+    )
     rows: list[dict[str, Any]] = []
     for chapter, domain in progress(runs, total=len(runs), desc="thesis studies", quiet=quiet):
         t0 = time.perf_counter()
@@ -52,11 +57,20 @@ def reproduce_thesis(
         for fig in (f for f in figs if (f.chapter, f.domain) == (chapter, domain)):
             mixed, normal = results[fig.component]
             unit = SI.of_component(fig.component)
-            write_atomic(out_dir / f"{fig.name}.csv", csv_text(["x", "mixed", "normal"], [mixed.x, mixed.pdf, normal.pdf]))
+            write_atomic(
+                out_dir / f"{fig.name}.csv",
+                csv_text(["x", "mixed", "normal"], [mixed.x, mixed.pdf, normal.pdf]),
+            )
             component_figure(
-                out_dir / f"{fig.name}.png", fig.component, unit, mixed.x, mixed.pdf, normal.pdf,
-                title=fig.title, labels=("mixed distributions (thesis 4.3, 5.3, 6.3)", "all errors N(0, 0.1 deg)"),
-            )  # fmt: skip
+                out_dir / f"{fig.name}.png",
+                fig.component,
+                unit,
+                mixed.x,
+                mixed.pdf,
+                normal.pdf,
+                title=fig.title,
+                labels=("mixed distributions (thesis 4.3, 5.3, 6.3)", "all errors N(0, 0.1 deg)"),
+            )
             rows.append(
                 {
                     "figure": fig.name,
@@ -67,7 +81,9 @@ def reproduce_thesis(
                     "unit": unit,
                     "mixed": _stats(mixed),
                     "normal": _stats(normal),
-                    "error": {k: mixed.error[k] for k in ("truncation", "configuration", "configuration_cdf")},
+                    "error": {
+                        k: mixed.error[k] for k in ("truncation", "configuration", "configuration_cdf")
+                    },
                     "seconds_for_domain": seconds,
                     "warnings": [n for n in notes if n.startswith(fig.component + ":")],
                 }

@@ -8,14 +8,17 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from robacc._files import write_atomic
+from robacc.model import Study
 from robacc.progress import Bar
 from robacc.propagation import Result, propagate
 from robacc.propagation.montecarlo import CHUNK_BLOCKS, POWERS
-from robacc.report.files import csv_text, json_text, write_atomic
 from robacc.report.html import report_html
 from robacc.report.plots import component_figure
-from robacc.study import Study
+from robacc.report.text import csv_text, json_text
 from robacc.units import Units
+
+__all__ = ["format_table", "full_summary", "pdf_csv", "run_study"]
 
 
 def full_summary(result: Result, check: Result | None = None) -> dict[str, Any]:
@@ -66,12 +69,28 @@ def run_study(
     mc = None
     store = None
     if check:
-        identity = {"job": "montecarlo", "study": fingerprint(study), "samples": check, "seed": seed,
-                    "points": points, "chunk": chunk_blocks, "powers": POWERS}  # fmt: skip
+        identity = {
+            "job": "montecarlo",
+            "study": fingerprint(study),
+            "samples": check,
+            "seed": seed,
+            "points": points,
+            "chunk": chunk_blocks,
+            "powers": POWERS,
+        }
         store = ChunkStore(out, "montecarlo", identity, resume=resume)
         with Bar(check, "Monte Carlo check", quiet=quiet) as update:
-            mc = propagate(study, "montecarlo", samples=check, seed=seed, points=points, progress=update,
-                           scheduler=scheduler, store=store, chunk_blocks=chunk_blocks)  # fmt: skip
+            mc = propagate(
+                study,
+                "montecarlo",
+                samples=check,
+                seed=seed,
+                points=points,
+                progress=update,
+                scheduler=scheduler,
+                store=store,
+                chunk_blocks=chunk_blocks,
+            )
     files: dict[str, Path] = {}
     u = study.units
     for name, comp in result.components.items():
@@ -93,14 +112,22 @@ def run_study(
             for p, v in comp.quantiles([min(study.output.quantiles), max(study.output.quantiles)]).items()
         }
         files[f"{name}.png"] = component_figure(
-            out / f"{name}.png", name, unit, x, exact, gauss, hist,
-            title=f"{study.robot.name}: {name}", quantiles=qs,
-        )  # fmt: skip
+            out / f"{name}.png",
+            name,
+            unit,
+            x,
+            exact,
+            gauss,
+            hist,
+            title=f"{study.robot.name}: {name}",
+            quantiles=qs,
+        )
     summary = full_summary(result, mc)
     summary["seconds_total"] = time.perf_counter() - t0
     pngs = [files[f"{name}.png"] for name in result.components]
     files["report.html"] = write_atomic(
-        out / "report.html", report_html(study, json.loads(json_text(summary)), pngs, time.perf_counter() - t0)
+        out / "report.html",
+        report_html(study, json.loads(json_text(summary)), pngs, time.perf_counter() - t0),
     )
     files["summary.json"] = write_atomic(out / "summary.json", json_text(summary))
     if store is not None:
@@ -142,13 +169,21 @@ def format_table(result: Result, check: Result | None = None) -> str:
         def probability(res: Result) -> str:
             assert res.envelope is not None
             se = res.envelope.standard_error
-            return f"{res.envelope.probability:.6f}" + (f" +- {se:.1g}" if se is not None else "") + f" ({res.method})"
+            return (
+                f"{res.envelope.probability:.6f}"
+                + (f" +- {se:.1g}" if se is not None else "")
+                + f" ({res.method})"
+            )
 
-        lines.append(f"P(|dP| <= {r:g} {result.units.length}) = {probability(result)}"
-                     + (f", {probability(check)}" if check is not None and check.envelope is not None else ""))  # fmt: skip
+        lines.append(
+            f"P(|dP| <= {r:g} {result.units.length}) = {probability(result)}"
+            + (f", {probability(check)}" if check is not None and check.envelope is not None else "")
+        )
     comp = result.comparison()
     if comp:
-        lines.append(f"{result.method} vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items()))
+        lines.append(
+            f"{result.method} vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items())
+        )
     return "\n".join(lines)
 
 

@@ -1,0 +1,197 @@
+"""The scaled beta (thesis eq 3.14), the family of gravity-biased joint errors, and its numerics: Gauss-
+Jacobi characteristic function, its asymptotic series, and exact sampling by products."""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy import special, stats
+
+from robacc.distributions.base import ComplexArray, FloatArray, _check, _finite, _Scipy
+
+__all__ = ["BETA_PRODUCT_TERMS", "Beta"]
+
+
+@lru_cache(maxsize=256)
+def _jacobi_rule(n: int, r: float, s: float) -> tuple[FloatArray, FloatArray]:
+    """Gauss-Jacobi nodes u in (0, 1) and normalized weights for the beta(r, s) weight."""
+    t, wts = special.roots_jacobi(n, s - 1.0, r - 1.0)  # weight (1 - t)^(s-1) (1 + t)^(r-1)
+    u = 0.5 * (1.0 + t)
+    return u, wts / wts.sum()
+
+
+class Beta(_Scipy):
+    """beta(r, s) scaled onto [lo, hi] (thesis eqs 3.6, 3.16-3.19).
+
+    Y = lo + (hi - lo) X with X ~ beta(r, s): f_Y(y) = f_X((y - lo) / (hi - lo)) / (hi - lo).
+    The characteristic function, exp(i w lo) 1F1(r; r + s; i w (hi - lo)), is evaluated by Gauss-Jacobi
+    quadrature of the beta density with enough nodes for the largest |w| asked for.
+
+    >>> round(Beta.from_moments(mean=0.0, sigma=0.1, lo=-0.5, hi=0.5).r, 9)
+    12.0
+    """
+
+    def __init__(self, r: float, s: float, lo: float = 0.0, hi: float = 1.0) -> None:
+        self.r, self.s = _finite("r", r), _finite("s", s)
+        self.lo, self.hi = _finite("lo", lo), _finite("hi", hi)
+        _check(self.r > 0, "r", r, "must be positive")
+        _check(self.s > 0, "s", s, "must be positive")
+        _check(self.lo < self.hi, "hi", hi, f"must be greater than lo = {lo}")
+        self._frozen = stats.beta(self.r, self.s, loc=self.lo, scale=self.hi - self.lo)
+
+    @classmethod
+    def from_moments(cls, mean: float, sigma: float, lo: float, hi: float) -> Beta:
+        """The beta on [lo, hi] with this mean and standard deviation (thesis eqs 3.14-3.15).
+
+        With m = (mean - lo) / (hi - lo) and v = (sigma / (hi - lo))^2:
+        r = m (m (1 - m) / v - 1), s = (1 - m) (m (1 - m) / v - 1).
+        """
+        mean, sigma = _finite("mean", mean), _finite("sigma", sigma)
+        lo, hi = _finite("lo", lo), _finite("hi", hi)
+        _check(lo < hi, "hi", hi, f"must be greater than lo = {lo}")
+        _check(lo < mean < hi, "mean", mean, f"must lie strictly inside [lo, hi] = [{lo}, {hi}]")
+        m = (mean - lo) / (hi - lo)
+        _check(sigma > 0, "sigma", sigma, "must be positive")
+        ratio = sigma / (hi - lo)
+        _check(
+            math.isfinite(ratio) and ratio < 0.5,
+            "sigma",
+            sigma,
+            f"is too large for a beta on [{lo}, {hi}] (at most half its width)",
+        )
+        v = ratio * ratio
+        _check(v > 0, "sigma", sigma, f"is too small against the width of [{lo}, {hi}]")
+        _check(
+            v < m * (1 - m),
+            "sigma",
+            sigma,
+            f"is too large for a beta on [{lo}, {hi}] with mean {mean} "
+            f"(at most {math.sqrt(m * (1 - m)) * (hi - lo):.6g})",
+        )
+        k = m * (1 - m) / v - 1
+        return cls(m * k, (1 - m) * k, lo, hi)
+
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        out = np.empty(size)
+        self.sample_into(rng, out)
+        return out
+
+    def sample_into(self, rng: np.random.Generator, out: FloatArray) -> None:
+        """With an integer shape up to :data:`BETA_PRODUCT_TERMS` (the thesis' beta(2, 10), beta(2, 4)),
+        the exact product of powers of uniforms (:func:`_beta_product`), about 4x faster than numpy's
+        beta sampler; else numpy's."""
+        r, s = self.r, self.s
+        if r == int(r) and r <= BETA_PRODUCT_TERMS and (r <= s or s != int(s)):
+            _beta_product(rng, s, int(r), out)  # Beta(s, r)
+            np.subtract(1.0, out, out=out)  # 1 - Beta(s, r) ~ Beta(r, s)
+        elif s == int(s) and s <= BETA_PRODUCT_TERMS:
+            _beta_product(rng, r, int(s), out)
+        else:
+            out[...] = rng.beta(r, s, out.shape)
+        out *= self.hi - self.lo
+        out += self.lo
+
+    def mean(self) -> float:
+        return self.lo + (self.hi - self.lo) * self.r / (self.r + self.s)  # eq 3.12
+
+    def var(self) -> float:
+        rs = self.r + self.s
+        return (self.hi - self.lo) ** 2 * self.r * self.s / (rs**2 * (rs + 1))  # eq 3.13
+
+    def support(self) -> tuple[float, float]:
+        return (self.lo, self.hi)
+
+    def _cf(self, w: FloatArray) -> ComplexArray:
+        width = self.hi - self.lo
+        flat = w.reshape(-1)
+        out = np.empty(flat.shape, dtype=np.complex128)
+        z = np.abs(flat) * width
+        far = z > _beta_asymptotic_threshold(self.r, self.s)
+        if np.any(far):
+            out[far] = _beta_cf_asymptotic(
+                flat[far] * width, self.r, self.s, _beta_terms(self.r, self.s)
+            ) * np.exp(1j * flat[far] * self.lo)
+        near = np.flatnonzero(~far)
+        # Gauss-Jacobi in chunks of increasing |w|, each with the node count its own largest |w| needs.
+        order = near[np.argsort(z[near])]
+        start = 0
+        while start < order.size:
+            zmax = float(z[order[min(start + 4095, order.size - 1)]])
+            n = int(min(max(24, math.ceil(zmax / 2.0) + 24), 8192))
+            stop = min(order.size, start + max(1, min(4096, 4_000_000 // n)))
+            idx = order[start:stop]
+            u, wts = _jacobi_rule(n, self.r, self.s)
+            wi = flat[idx, None]
+            out[idx] = np.exp(1j * wi[:, 0] * self.lo) * np.einsum(
+                "fp,p->f", np.exp(1j * wi * (width * u)), wts
+            )
+            start = stop
+        return out.reshape(w.shape)
+
+
+#: the largest integer beta shape sampled as a product of powers of uniforms (see :func:`_beta_product`)
+BETA_PRODUCT_TERMS = 8
+
+
+def _beta_product(rng: np.random.Generator, a: float, terms: int, out: FloatArray) -> None:
+    """out = prod_{j < terms} U_j^(1 / (a + j)) ~ Beta(a, terms), U_j uniform, in place.
+
+    U^(1/c) ~ Beta(c, 1), and a Beta(a, b) times an independent Beta(a + b, 1) is a Beta(a, b + 1)
+    (the r-th largest of a + r - 1 uniforms when a is an integer), so the product is exactly
+    Beta(a, terms) for any real a > 0. numpy's power is vectorized: a term costs about 5 ns."""
+    rng.random(out=out)
+    np.power(out, 1.0 / a, out=out)
+    if terms > 1:
+        tmp = np.empty_like(out)
+        for j in range(1, terms):
+            rng.random(out=tmp)
+            np.power(tmp, 1.0 / (a + j), out=tmp)
+            out *= tmp
+
+
+def _beta_asymptotic_threshold(r: float, s: float) -> float:
+    """|t| beyond which the asymptotic series of 1F1(r; r + s; i t) is used (accurate to ~1e-15).
+
+    For integer r and s both sums terminate and the series is the exact closed form; it is then used
+    wherever its cancellation is harmless, |t| > 2 (r + s) (checked against Gauss-Jacobi in the tests)."""
+    if _integers(r, s):
+        return max(8.0, 2.0 * (r + s))
+    return max(80.0, 6.0 * (r + s) ** 2)
+
+
+def _integers(r: float, s: float) -> bool:
+    return float(r).is_integer() and float(s).is_integer()
+
+
+def _beta_terms(r: float, s: float) -> int:
+    """Terms of the series of :func:`_beta_cf_asymptotic`: all of them when it terminates."""
+    return int(max(r, s)) + 1 if _integers(r, s) else 40
+
+
+def _beta_cf_asymptotic(t: FloatArray, r: float, s: float, terms: int = 40) -> ComplexArray:
+    """1F1(a; b; i t), a = r, b = r + s, for large |t| (DLMF 13.7.2, upper sign for arg(i t) = pi/2):
+
+    Gamma(b) [ e^{it} (it)^{a-b} / Gamma(a) sum_k (1-a)_k (b-a)_k / k! (it)^{-k}
+             + e^{i pi a} (it)^{-a} / Gamma(b-a) sum_k (a)_k (a-b+1)_k / k! (-it)^{-k} ].
+    The first sum is the upper end point's contribution, the second the lower one's; both terminate
+    for integer r or s. Negative t by conjugate symmetry.
+    """
+    a, b = r, r + s
+    ta = np.abs(t)
+    z = 1j * ta
+    s1 = np.ones_like(z)
+    s2 = np.ones_like(z)
+    c1 = np.ones_like(z)
+    c2 = np.ones_like(z)
+    for k in range(terms):
+        c1 = c1 * (1 - a + k) * (b - a + k) / ((k + 1) * z)
+        c2 = c2 * (a + k) * (a - b + 1 + k) / ((k + 1) * (-z))
+        s1 = s1 + c1
+        s2 = s2 + c2
+    log_g = special.gammaln(b)
+    term1 = np.exp(log_g - special.gammaln(a)) * np.exp(1j * ta) * np.exp((a - b) * np.log(z)) * s1
+    term2 = np.exp(log_g - special.gammaln(b - a)) * np.exp(1j * math.pi * a) * np.exp(-a * np.log(z)) * s2
+    out = term1 + term2
+    return np.where(t < 0, np.conj(out), out)

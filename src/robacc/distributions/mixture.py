@@ -1,0 +1,76 @@
+"""Finite mixtures of distributions (backlash, several populations)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from robacc.distributions.base import ComplexArray, Distribution, FloatArray, _check, _finite
+from robacc.distributions.moments import cumulants_from_raw, raw_moments
+
+__all__ = ["Mixture"]
+
+
+class Mixture(Distribution):
+    """sum_k weights_k components_k: with probability weights_k the error follows component k."""
+
+    def __init__(self, weights: Sequence[float], components: Sequence[Distribution]) -> None:
+        w = np.asarray([_finite(f"weights[{i}]", v) for i, v in enumerate(weights)])
+        _check(
+            len(w) == len(components) and len(w) > 0,
+            "weights",
+            list(weights),
+            f"needs one weight per component ({len(components)})",
+        )
+        _check(
+            bool(np.all(w >= 0)) and w.sum() > 0,
+            "weights",
+            list(weights),
+            "must be non-negative with a positive sum",
+        )
+        self.weights = w / w.sum()
+        self.components = tuple(components)
+        self.discrete = any(c.discrete for c in components)
+
+    def mean(self) -> float:
+        return float(sum(w * c.mean() for w, c in zip(self.weights, self.components, strict=True)))
+
+    def var(self) -> float:
+        m = self.mean()
+        return float(
+            sum(
+                w * (c.var() + (c.mean() - m) ** 2)
+                for w, c in zip(self.weights, self.components, strict=True)
+            )
+        )
+
+    def support(self) -> tuple[float, float]:
+        sup = [c.support() for c in self.components]
+        return (min(s[0] for s in sup), max(s[1] for s in sup))
+
+    def _pdf(self, x: FloatArray) -> FloatArray:
+        return sum(w * c.pdf(x) for w, c in zip(self.weights, self.components, strict=True))
+
+    def _cdf(self, x: FloatArray) -> FloatArray:
+        return sum(w * c.cdf(x) for w, c in zip(self.weights, self.components, strict=True))
+
+    def _cf(self, w: FloatArray) -> ComplexArray:
+        return sum(wk * c.cf(w) for wk, c in zip(self.weights, self.components, strict=True))
+
+    def cf_cutoff(self) -> float:
+        return max(c.cf_cutoff() for c in self.components)
+
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        raw = np.zeros(5)
+        for w, c in zip(self.weights, self.components, strict=True):
+            raw += w * raw_moments(c.cumulants())
+        return cumulants_from_raw(raw)
+
+    def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
+        which = rng.choice(len(self.components), size=size, p=self.weights)
+        out = np.empty(which.shape)
+        for k, comp in enumerate(self.components):
+            mask = which == k
+            out[mask] = comp.sample(rng, int(mask.sum()))
+        return out

@@ -1,0 +1,89 @@
+"""Reading numeric columns from CSV files, with messages that name the file, column and row."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+
+from robacc.exceptions import InputError
+from robacc.units import Units
+
+__all__ = ["joints_from_columns", "read_csv_columns", "read_measurements", "read_numbers", "read_waypoints"]
+
+
+def read_csv_columns(path: str | Path, columns: list[str]) -> dict[str, np.ndarray]:
+    """Numeric columns of a CSV file with a header row; mistakes name the file, column and line."""
+    import csv
+
+    p = Path(path)
+    try:
+        with p.open(newline="") as fh:
+            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+    except FileNotFoundError:
+        raise InputError("file not found", file=p) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the file: {exc}", file=p) from None
+    if len(rows) < 2:
+        raise InputError("needs a header row and at least one data row", file=p)
+    header = [h.strip() for h in rows[0]]
+    out = {}
+    for col in columns:
+        if col not in header:
+            raise InputError(f"no such column (the columns are {', '.join(header)})", file=p, key=col)
+        i = header.index(col)
+        vals = []
+        for line, row in enumerate(rows[1:], start=2):
+            try:
+                v = float(row[i])
+            except (ValueError, IndexError):
+                raise InputError(
+                    "must be a number",
+                    file=p,
+                    key=f"{col}, line {line}",
+                    value=row[i] if i < len(row) else "",
+                ) from None
+            if not np.isfinite(v):
+                raise InputError("must be finite", file=p, key=f"{col}, line {line}", value=row[i])
+            vals.append(v)
+        out[col] = np.array(vals)
+    return out
+
+
+def joints_from_columns(columns: list[str]) -> list[int]:
+    """Joint numbers from column names such as q1, theta2 (the trailing digits)."""
+    out = []
+    for c in columns:
+        m = re.search(r"(\d+)$", c)
+        if not m:
+            raise InputError(
+                "name the selector columns with their joint number, e.g. q2", key="--by", value=c
+            )
+        out.append(int(m.group(1)))
+    return out
+
+
+def read_numbers(path: Path, columns: list[str]) -> np.ndarray:
+    """The named columns of a CSV file with a header row, as floats (rows, columns), by the reader
+    ``robacc fit`` uses (a missing column, a non-number or a non-finite value names file, column, line)."""
+    pass
+
+    data = read_csv_columns(path, columns)
+    return np.stack([data[c] for c in columns], axis=1)
+
+
+def read_waypoints(path: Path, n: int, units: Units, kinds: list[str]) -> np.ndarray:
+    """Joint waypoints (SI) from a CSV with columns q1..qn (study units), one row per waypoint."""
+    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)])
+    if raw.shape[0] < 2:
+        raise InputError("a path needs at least two waypoints", file=str(path))
+    return np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
+
+
+def read_measurements(path: Path, n: int, units: Units, kinds: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Configurations (M, n) and measured tool positions (M, 3), SI, from a CSV with columns
+    q1..qn, x, y, z in ``units``."""
+    raw = read_numbers(path, [f"q{j + 1}" for j in range(n)] + ["x", "y", "z"])
+    q = np.stack([units.to_si(raw[:, j], kinds[j]) for j in range(n)], axis=1)
+    return q, units.to_si(raw[:, n:], "length")

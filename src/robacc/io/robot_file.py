@@ -1,0 +1,254 @@
+"""Reading robots from TOML: robot files, built-in models and the ``[robot]`` table of a study.
+
+The format is the ``[robot]`` table of ``shared/spec/study-format.md`` (one ``[[robot.link]]`` per link,
+base to tip, optional ``[robot.base]`` / ``[robot.tool]`` with ``xyz`` and ``rpy``), plus these
+extensions: an optional top-level ``[units]`` table (a robot file without one takes the units of the
+study that names it, else m and deg); ``name`` and ``source``; ``[robot.configurations]`` with named
+joint vectors; and ``convention = "mdh"`` for a table in Craig's modified DH form (each row's ``a`` and
+``alpha`` are Craig's a_{i-1}, alpha_{i-1}), converted exactly by :func:`robacc.kinematics.links_from_mdh`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import cache
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robacc.exceptions import InputError
+from robacc.io.tables import Table, read_toml
+from robacc.kinematics import (
+    PARAMETERS,
+    Link,
+    Robot,
+    SerialArm,
+    links_from_mdh,
+    rpy_from_matrix,
+    transform_from_xyz_rpy,
+)
+from robacc.units import Units
+
+__all__ = ["builtin_names", "builtin_robot", "load_robot", "robot_from_table", "robot_to_toml", "units_from"]
+
+_MAX_DEPTH = 8
+
+
+def load_robot(
+    path: str | Path,
+    *,
+    units: Units | None = None,
+    base: str | None = None,
+    tip: str | None = None,
+    form: str = "links",
+) -> SerialArm:
+    """Read a robot file: TOML (this project's format), or URDF (``.urdf``, the ``urdf`` extra).
+
+    Parameters
+    ----------
+    path : str or Path
+    units : Units, optional
+        TOML: units to assume when the file has no ``[units]`` table (default m, deg).
+    base, tip : str, optional
+        URDF: the links the arm runs between (default the root link and the only leaf).
+    form : {"links", "placements"}
+        URDF: convert to the five-parameter link form (a :class:`Robot`), or keep the URDF's joint
+        placements, whose six parameters are then the errors (a :class:`robacc.kinematics.Chain`); see
+        :mod:`robacc.io.urdf`.
+
+    Examples
+    --------
+    >>> from importlib.resources import files
+    >>> load_robot(files("robacc.models") / "puma560.toml").n
+    6
+    """
+    p = Path(path)
+    if p.suffix.lower() == ".urdf":
+        from robacc.io.urdf import load_urdf
+
+        return load_urdf(p, base=base, tip=tip, form=form)
+    if base is not None or tip is not None or form != "links":
+        raise InputError("base, tip and form are for URDF files", file=p)
+    return _load(p, units, depth=0)
+
+
+def _load(path: Path, units: Units | None, depth: int) -> SerialArm:
+    if depth > _MAX_DEPTH:
+        raise InputError("robot files refer to each other in a loop", file=path)
+    top = Table(read_toml(path), path)
+    file_units = units_from(top) if "units" in top else (units or Units())
+    robot = robot_from_table(top.table("robot"), file_units, base_dir=path.parent, depth=depth)
+    top.done()
+    return robot
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in models: the robot files packaged in ``robacc/models/``, sorted."""
+    folder = files("robacc").joinpath("models")
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+@cache
+def builtin_robot(name: str) -> SerialArm:
+    """The built-in model ``name`` (one object per name); raises KeyError for an unknown one."""
+    if name not in builtin_names():
+        raise KeyError(name)
+    return load_robot(str(files("robacc").joinpath("models", f"{name}.toml")))
+
+
+def units_from(top: Table) -> Units:
+    """The ``[units]`` table of a file (defaults m, deg)."""
+    if "units" not in top:
+        return Units()
+    tab = top.table("units")
+    length = tab.string("length", "m", choices=("m", "mm"))
+    angle = tab.string("angle", "deg", choices=("deg", "rad"))
+    tab.done()
+    return Units(length, angle)
+
+
+def robot_from_table(tab: Table, units: Units, *, base_dir: Path | None = None, depth: int = 0) -> SerialArm:
+    """A robot from a ``[robot]`` table: ``model = NAME``, ``file = PATH``, or inline links."""
+    given = [k for k in ("model", "file", "link") if k in tab]
+    if len(given) != 1:
+        raise InputError(
+            "give exactly one of model, file or [[robot.link]]"
+            + (f" (found {', '.join(given)})" if given else ""),
+            file=tab.file,
+            key=tab.key or "robot",
+        )
+    if "model" in tab:
+        name = tab.string("model")
+        tab.done()
+        if name not in builtin_names():
+            raise tab.error("model", f"unknown model; built-in models are {', '.join(builtin_names())}")
+        return builtin_robot(name)
+    if "file" in tab:
+        rel = tab.string("file")
+        path = Path(rel) if base_dir is None else base_dir / rel  # relative to the study's folder
+        if path.suffix.lower() == ".urdf":
+            return _urdf(tab, path)
+        tab.done()
+        if not path.is_file():
+            raise tab.error("file", f"no robot file at {path}")
+        return _load(path, units, depth + 1)
+    return _inline(tab, units)
+
+
+def _urdf(tab: Table, path: Path) -> SerialArm:
+    """``file = "arm.urdf"`` with optional ``base``, ``tip`` (link names) and ``form``."""
+    from robacc.io.urdf import FORMS, load_urdf
+
+    base = tab.string("base") if "base" in tab else None
+    tip = tab.string("tip") if "tip" in tab else None
+    form = tab.string("form", "links", choices=FORMS)
+    tab.done()
+    if not path.is_file():
+        raise tab.error("file", f"no URDF file at {path}")
+    try:
+        return load_urdf(path, base=base, tip=tip, form=form)
+    except InputError as exc:
+        if exc.key in ("base", "tip", "form"):  # name the study's key, and the URDF in the message
+            raise tab.error(exc.key, f"{exc.message} (in {path})") from None
+        raise
+
+
+def _inline(tab: Table, units: Units) -> SerialArm:
+    name = tab.string("name", "robot")
+    source = tab.string("source", "")
+    convention = tab.string("convention", "dh5", choices=("dh5", "mdh"))
+    rows = tab.tables("link")
+    if not rows:
+        raise tab.error("link", "a robot needs at least one [[robot.link]]")
+    joints: list[str] = []
+    tables: list[dict[str, Any]] = []
+    for row in rows:
+        joint = row.string("joint", "revolute", choices=("revolute", "prismatic"))
+        names = PARAMETERS if convention == "dh5" else ("theta", "d", "a", "alpha")
+        values: dict[str, Any] = {}
+        for p in names:
+            raw = row.number(p, 0.0) if p == "beta" else row.number(p)  # beta is optional
+            values[p] = units.to_si(raw, Units.kind_of_parameter(p))
+        if "limits" in row:
+            lo, hi = row.numbers("limits", length=2)
+            kind = "angle" if joint == "revolute" else "length"
+            if not lo < hi:
+                raise row.error("limits", "must be [lo, hi] with lo < hi")
+            values["limits"] = (units.to_si(lo, kind), units.to_si(hi, kind))
+        row.done()
+        joints.append(joint)
+        values["joint"] = joint
+        tables.append(values)
+    base = _placement(tab, "base", units)
+    tool = _placement(tab, "tool", units)
+    if convention == "mdh":
+        links, mdh_base = links_from_mdh(tables)
+        base = base @ mdh_base
+    else:
+        links = [Link(**values) for values in tables]
+    configs: dict[str, np.ndarray] = {}
+    if "configurations" in tab:
+        ctab = tab.table("configurations")
+        for key in list(ctab.keys()):
+            vals = ctab.numbers(key, length=len(links))
+            configs[key] = np.array(
+                [
+                    units.to_si(v, "angle" if j == "revolute" else "length")
+                    for v, j in zip(vals, joints, strict=True)
+                ]
+            )
+        ctab.done()
+    tab.done()
+    return Robot.from_links(links, base=base, tool=tool, name=name, source=source, configurations=configs)
+
+
+def _placement(tab: Table, key: str, units: Units) -> np.ndarray:
+    if key not in tab:
+        tab.raw(key, None)
+        return np.eye(4)
+    sub = tab.table(key)
+    xyz = [units.to_si(v, "length") for v in sub.numbers("xyz", [0.0, 0.0, 0.0], length=3)]
+    rpy = [units.to_si(v, "angle") for v in sub.numbers("rpy", [0.0, 0.0, 0.0], length=3)]
+    sub.done()
+    return transform_from_xyz_rpy(xyz, rpy)
+
+
+def robot_to_toml(robot: SerialArm, units: Units | None = None, comment: str = "") -> str:
+    """A robot file (docs/study-format.md) for ``robot``, in ``units`` (default m and deg), such that
+    :func:`load_robot` gives back the same kinematics (12 significant digits)."""
+    u = units or Units("m", "deg")
+    lines = [f"# {line}" for line in comment.splitlines()] if comment else []
+    lines += ["[units]", f'length = "{u.length}"', f'angle = "{u.angle}"', "", "[robot]"]
+    lines.append(f"name = {json.dumps(robot.name)}")
+    if robot.source:
+        lines.append(f"source = {json.dumps(robot.source)}")
+    for link in robot.links:
+        lines += ["", "[[robot.link]]", f'joint = "{link.joint}"']
+        for name, value in zip(PARAMETERS, link.params, strict=True):
+            lines.append(f"{name} = {u.from_si(value, Units.kind_of_parameter(name)):.12g}")
+        if link.limits is not None and all(math.isfinite(v) for v in link.limits):
+            kind = "angle" if link.joint == "revolute" else "length"
+            lo, hi = (u.from_si(v, kind) for v in link.limits)
+            lines.append(f"limits = [{lo:.12g}, {hi:.12g}]")
+    for key, mat in (("base", robot.base), ("tool", robot.tool)):
+        if not np.allclose(mat, np.eye(4), atol=0):
+            xyz = [u.from_si(v, "length") for v in mat[:3, 3]]
+            rpy = [u.from_si(v, "angle") for v in rpy_from_matrix(mat[:3, :3])]
+            lines += [
+                "",
+                f"[robot.{key}]",
+                "xyz = [" + ", ".join(f"{v:.12g}" for v in xyz) + "]",
+                "rpy = [" + ", ".join(f"{v:.12g}" for v in rpy) + "]",
+            ]
+    if robot.configurations:
+        lines += ["", "[robot.configurations]"]
+        for key, q in robot.configurations.items():
+            vals = [
+                u.from_si(v, "angle" if lk.joint == "revolute" else "length")
+                for v, lk in zip(q, robot.links, strict=True)
+            ]
+            lines.append(f"{key} = [" + ", ".join(f"{v:.12g}" for v in vals) + "]")
+    return "\n".join(lines) + "\n"

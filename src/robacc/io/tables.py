@@ -1,0 +1,136 @@
+"""Typed, located access to parsed TOML tables.
+
+Every getter knows the file and the dotted key it reads, so a mistake is reported as
+``file: key = value: what is wrong``. :meth:`Table.done` rejects keys nobody read: a misspelled key is
+an error, not ignored.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from robacc.exceptions import InputError
+
+__all__ = ["Table", "read_toml"]
+
+_MISSING: Any = object()
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file; a missing, unreadable or malformed file raises :class:`InputError`."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise InputError("file not found", file=p) from None
+    except OSError as exc:
+        raise InputError(f"cannot read the file ({exc.strerror})", file=p) from None
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise InputError("not a text (UTF-8) file", file=p) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", file=p) from None
+
+
+class Table:
+    """A TOML table with its location, for reading values with checks."""
+
+    def __init__(self, data: dict[str, Any], file: str | Path | None, key: str = "") -> None:
+        self.data = data
+        self.file = file
+        self.key = key
+        self._used: set[str] = set()
+
+    def path(self, key: str) -> str:
+        return f"{self.key}.{key}" if self.key else key
+
+    def error(self, key: str, message: str, value: Any = _MISSING) -> InputError:
+        if value is _MISSING:
+            value = self.data.get(key, _MISSING)
+        if value is _MISSING:
+            return InputError(message, file=self.file, key=self.path(key))
+        return InputError(message, file=self.file, key=self.path(key), value=value, has_value=True)
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.data
+
+    def keys(self) -> Iterator[str]:
+        return iter(self.data)
+
+    def raw(self, key: str, default: Any = _MISSING) -> Any:
+        self._used.add(key)
+        if key not in self.data:
+            if default is _MISSING:
+                raise self.error(key, "is required")
+            return default
+        return self.data[key]
+
+    def number(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> float:
+        value = self.raw(key, default)
+        return self.check_number(key, value, positive=positive, nonnegative=nonnegative)
+
+    def check_number(
+        self, key: str, value: Any, *, positive: bool = False, nonnegative: bool = False
+    ) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, "must be a number", value)
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.error(key, "must be finite (no nan or inf)", value)
+        if positive and not x > 0:
+            raise self.error(key, "must be positive", value)
+        if nonnegative and x < 0:
+            raise self.error(key, "must not be negative", value)
+        return x
+
+    def numbers(self, key: str, default: Any = _MISSING, *, length: int | None = None) -> list[float]:
+        value = self.raw(key, default)
+        if not isinstance(value, list):
+            raise self.error(key, "must be an array of numbers", value)
+        if length is not None and len(value) != length:
+            raise self.error(key, f"must have {length} values, not {len(value)}", value)
+        return [self.check_number(f"{key}[{i}]", v) for i, v in enumerate(value)]
+
+    def string(self, key: str, default: Any = _MISSING, *, choices: tuple[str, ...] = ()) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.error(key, "must be a string", value)
+        if choices and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(map(repr, choices))}", value)
+        return value
+
+    def boolean(self, key: str, default: Any = _MISSING) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, "must be true or false", value)
+        return value
+
+    def table(self, key: str, default: Any = _MISSING) -> Table:
+        value = self.raw(key, default)
+        if not isinstance(value, dict):
+            raise self.error(key, "must be a table", value)
+        return Table(value, self.file, self.path(key))
+
+    def tables(self, key: str, default: Any = _MISSING) -> list[Table]:
+        value = self.raw(key, default)
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(key, "must be an array of tables ([[...]])", value)
+        return [Table(v, self.file, f"{self.path(key)}[{i + 1}]") for i, v in enumerate(value)]
+
+    def done(self) -> None:
+        """Raise for the first key that no getter read (a misspelling, most likely)."""
+        for key in self.data:
+            if key not in self._used:
+                raise self.error(key, "unknown key")

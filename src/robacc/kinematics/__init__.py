@@ -1,0 +1,45 @@
+"""Kinematics of serial arms: the five-parameter link form (thesis Appendix A), URDF-style chains of
+joint placements, forward kinematics, the error Jacobian (thesis chapter 2) and the pose error of fixed
+parameter errors. SI units and radians; batch dimensions first. See docs/conventions.md.
+
+Knows no files and no probability.
+"""
+
+from robacc.kinematics.chain import PLACEMENT, Chain, Joint
+from robacc.kinematics.geometry import (
+    link_transforms,
+    rotation_vectors,
+    rpy_from_matrix,
+    transform_from_xyz_rpy,
+)
+from robacc.kinematics.pose_error import PoseError, pose_error
+from robacc.kinematics.robot import (
+    COMPONENTS,
+    LENGTH_PARAMETERS,
+    PARAMETERS,
+    JointType,
+    Link,
+    Robot,
+    SerialArm,
+    links_from_mdh,
+)
+
+__all__ = [
+    "COMPONENTS",
+    "LENGTH_PARAMETERS",
+    "PARAMETERS",
+    "PLACEMENT",
+    "Chain",
+    "Joint",
+    "JointType",
+    "Link",
+    "PoseError",
+    "Robot",
+    "SerialArm",
+    "link_transforms",
+    "links_from_mdh",
+    "pose_error",
+    "rotation_vectors",
+    "rpy_from_matrix",
+    "transform_from_xyz_rpy",
+]

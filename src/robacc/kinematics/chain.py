@@ -1,0 +1,276 @@
+"""A general serial chain of URDF joints, with each joint's six placement parameters as its errors.
+
+Joint i is a fixed placement, then a motion about or along a unit axis u_i given in the placed frame:
+
+    T(q) = base * prod_i [ Trans(x_i, y_i, z_i) Rot(z, yaw_i) Rot(y, pitch_i) Rot(x, roll_i) M_i(q_i) ] * tool
+
+    M_i(q) = Rot(u_i, q) (revolute) or Trans(u_i q) (prismatic).
+
+This is exactly how URDF writes a chain (``<origin xyz rpy>`` then ``<axis>``). The five-parameter
+link form of :class:`robacc.Robot` describes the same motion with fewer numbers
+(:func:`robacc.io.urdf.load_urdf` converts); a :class:`Chain` keeps the URDF's own numbers, so that the
+errors are those of each joint's placement: ``x, y, z`` (m) and ``roll, pitch, yaw`` (rad), link-major
+columns ``x1, y1, z1, roll1, pitch1, yaw1, x2, ...`` of the error Jacobian.
+
+The first-order error of a placement parameter of joint i, with F the pose of joint i's parent frame
+in the base frame (rotation R, origin o_i = F (x_i, y_i, z_i) of the placed frame) and P the tool point:
+
+    x, y, z:   dP = R e_k,  delta = 0
+    roll:      delta = R Rz(yaw) Ry(pitch) e_x     pitch: delta = R Rz(yaw) e_y     yaw: delta = R e_z
+               dP = delta x (P - o_i)
+
+(the derivative of Rz Ry Rx with respect to each angle, d(Rz Ry Rx) = [omega]x Rz Ry Rx, is a rotation
+about the placed frame's origin), as in thesis eq 2.58: dP = delta x P + d.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robacc.exceptions import InputError
+from robacc.kinematics import _kernels
+from robacc.kinematics.robot import JointType, SerialArm, arm_fields
+
+__all__ = ["PLACEMENT", "Chain", "Joint"]
+
+#: The six placement parameters of a joint, in column order.
+PLACEMENT: tuple[str, ...] = ("x", "y", "z", "roll", "pitch", "yaw")
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One URDF joint: placement (xyz m, rpy rad) in its parent's frame, then a motion along ``axis``.
+
+    Examples
+    --------
+    >>> Joint(xyz=(0, 0, 0.3), axis=(0, 0, 2)).axis
+    (0.0, 0.0, 1.0)
+    """
+
+    joint: JointType = "revolute"
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    limits: tuple[float, float] | None = None
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.joint not in ("revolute", "prismatic"):
+            raise InputError("joint must be 'revolute' or 'prismatic'", key="joint", value=self.joint)
+        for key in ("xyz", "rpy", "axis"):
+            v = np.asarray(getattr(self, key), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)):
+                raise InputError("must be three finite numbers", key=key, value=getattr(self, key))
+            object.__setattr__(self, key, tuple(float(c) for c in v))
+        norm = math.sqrt(sum(c * c for c in self.axis))
+        if norm < 1e-12:
+            raise InputError("a joint axis must not be zero", key="axis", value=self.axis)
+        object.__setattr__(self, "axis", tuple(c / norm for c in self.axis))
+        if self.limits is not None:
+            lo, hi = (float(v) for v in self.limits)
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InputError("limits must be finite with lo < hi", key="limits", value=self.limits)
+            object.__setattr__(self, "limits", (lo, hi))
+
+    @property
+    def params(self) -> tuple[float, ...]:
+        """(x, y, z, roll, pitch, yaw)."""
+        return (*self.xyz, *self.rpy)
+
+
+def _placements(params: FloatArray) -> FloatArray:
+    """Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) for rows (..., 6) -> (..., 4, 4), as in URDF."""
+    x, y, z, r, p, w = np.moveaxis(params, -1, 0)
+    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
+    out = np.zeros((*params.shape[:-1], 4, 4))
+    out[..., 0, 0] = cw * cp
+    out[..., 0, 1] = cw * sp * sr - sw * cr
+    out[..., 0, 2] = cw * sp * cr + sw * sr
+    out[..., 1, 0] = sw * cp
+    out[..., 1, 1] = sw * sp * sr + cw * cr
+    out[..., 1, 2] = sw * sp * cr - cw * sr
+    out[..., 2, 0] = -sp
+    out[..., 2, 1] = cp * sr
+    out[..., 2, 2] = cp * cr
+    out[..., 0, 3], out[..., 1, 3], out[..., 2, 3] = x, y, z
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _motion(q: FloatArray, axis: tuple[float, ...], revolute: bool) -> FloatArray:
+    """M(q) for a batch q (...,) -> (..., 4, 4): Rodrigues' rotation about ``axis``, or a translation."""
+    out = np.zeros((*q.shape, 4, 4))
+    u = np.asarray(axis)
+    if revolute:
+        c, s = np.cos(q), np.sin(q)
+        k = np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+        out[..., :3, :3] = np.eye(3) + s[..., None, None] * k + (1 - c)[..., None, None] * (k @ k)
+    else:
+        out[..., :3, :3] = np.eye(3)
+        out[..., :3, 3] = q[..., None] * u
+    out[..., 3, 3] = 1.0
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Chain(SerialArm):
+    """An immutable serial chain of URDF joints; the errors are the joints' placement parameters.
+
+    It offers what :class:`robacc.Robot` offers to the rest of robacc (``n``, ``params``, ``fkine``,
+    ``error_jacobian``, ``limits``, ...), with six parameters per joint (:data:`PLACEMENT`).
+
+    Examples
+    --------
+    A planar two-link arm, links 1 m along x:
+
+    >>> from robacc.kinematics import transform_from_xyz_rpy
+    >>> arm = Chain.from_joints([Joint(), Joint(xyz=(1, 0, 0))], tool=transform_from_xyz_rpy([1, 0, 0]))
+    >>> arm.fkine([0.0, np.pi / 2])[:3, 3].round(12)
+    array([1., 1., 0.])
+    >>> arm.error_jacobian([0.0, 0.0]).shape
+    (6, 12)
+    """
+
+    links: tuple[Joint, ...]
+    base: FloatArray
+    tool: FloatArray
+    name: str = "chain"
+    source: str = ""
+    configurations: Mapping[str, FloatArray] = field(default_factory=dict)
+    parameters: ClassVar[tuple[str, ...]] = PLACEMENT
+
+    @classmethod
+    def from_joints(
+        cls,
+        joints: Iterable[Joint],
+        base: ArrayLike | None = None,
+        tool: ArrayLike | None = None,
+        *,
+        name: str = "chain",
+        source: str = "",
+        configurations: Mapping[str, ArrayLike] | None = None,
+    ) -> Chain:
+        """A chain from its joints (base to tip) and optional 4x4 base and tool transforms."""
+        joints = tuple(joints)
+        if not joints:
+            raise InputError("a chain needs at least one moving joint", key="joint")
+        return cls(**arm_fields(joints, base, tool, name, source, configurations))
+
+    @property
+    def params(self) -> FloatArray:
+        """Nominal placement table, shape (n, 6): [x, y, z, roll, pitch, yaw] per joint."""
+        return np.array([j.params for j in self.links], dtype=np.float64)
+
+    def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> Chain:
+        """The same chain with another placement table (n, 6), e.g. a calibrated one."""
+        table = np.asarray(params, dtype=np.float64).reshape(self.n, 6)
+        joints = [
+            Joint(j.joint, tuple(row[:3]), tuple(row[3:]), j.axis, j.limits, j.name)
+            for row, j in zip(table, self.links, strict=True)
+        ]
+        return Chain.from_joints(
+            joints,
+            self.base,
+            self.tool,
+            name=self.name if name is None else name,
+            source=self.source if source is None else source,
+            configurations=dict(self.configurations),
+        )
+
+    def _walk(
+        self, q: ArrayLike, params: ArrayLike | None
+    ) -> tuple[tuple[int, ...], FloatArray, list[FloatArray], FloatArray, FloatArray]:
+        """The batch shape, the placement tables (B, n, 6), each joint's parent frame F_{i-1} (B, 4, 4),
+        the placements (B, n, 4, 4) and the tool pose (B, 4, 4)."""
+        batch, qf, table = self._batch(q, params)
+        size = math.prod(batch)
+        qf = np.broadcast_to(qf, (size, self.n))
+        table = np.broadcast_to(table, (size, self.n, 6))
+        placed = _placements(table)
+        frame = np.broadcast_to(self.base, (qf.shape[0], 4, 4))
+        parents = []
+        for i, joint in enumerate(self.links):
+            parents.append(frame)
+            frame = frame @ placed[:, i] @ _motion(qf[:, i], joint.axis, joint.joint == "revolute")
+        return batch, table, parents, placed, frame @ self.tool
+
+    def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Pose of the tool frame, shape (..., 4, 4), for q (..., n) and optionally placement tables
+        (..., n, 6) instead of the nominal one (compiled: :func:`robacc.kinematics._kernels.chain_fkine_kernel`;
+        :func:`fkine_numpy` is the reference it is tested against)."""
+        batch, qf, table = self._batch(q, params)
+        out = np.empty((math.prod(batch), 4, 4))
+        axis = np.array([j.axis for j in self.links], dtype=np.float64)
+        _kernels.chain_fkine_kernel(
+            qf,
+            table,
+            axis,
+            self.revolute,
+            np.ascontiguousarray(self.base),
+            np.ascontiguousarray(self.tool),
+            out,
+        )
+        return out.reshape((*batch, 4, 4))
+
+    def fkine_numpy(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """:meth:`fkine` in plain batched numpy (the reference)."""
+        batch, *_, tip = self._walk(q, params)
+        return tip.reshape((*batch, 4, 4))
+
+    def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """The first-order pose error per placement parameter, shape (..., 6, 6n); rows
+        [dX, dY, dZ, deltaX, deltaY, deltaZ] in the base frame, columns [x1, y1, z1, roll1, pitch1,
+        yaw1, x2, ...] (the module docstring gives the formulas)."""
+        batch, table, parents, placed, tip = self._walk(q, params)
+        angles = table[..., 3:]
+        p_tool = tip[:, :3, 3]
+        out = np.zeros((tip.shape[0], 6, 6 * self.n))
+        for i, parent in enumerate(parents):
+            rot = parent[:, :3, :3]
+            origin = (parent @ placed[:, i])[:, :3, 3]
+            _, pitch, yaw = np.moveaxis(angles[:, i], -1, 0)
+            cw, sw, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
+            zero, one = np.zeros_like(cw), np.ones_like(cw)
+            local = np.stack(
+                [
+                    np.stack([cw * cp, sw * cp, -sp], -1),
+                    np.stack([-sw, cw, zero], -1),
+                    np.stack([zero, zero, one], -1),
+                ],
+                axis=1,
+            )  # (B, 3 angles, 3): Rz Ry e_x, Rz e_y, e_z in the parent frame
+            c = 6 * i
+            out[:, :3, c : c + 3] = rot
+            delta = np.einsum("bij,bkj->bik", rot, local)  # (B, 3, 3 angles)
+            out[:, 3:, c + 3 : c + 6] = delta
+            out[:, :3, c + 3 : c + 6] = np.cross(delta, (p_tool - origin)[:, :, None], axis=1)
+        return out.reshape((*batch, 6, 6 * self.n))
+
+    def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
+        """The joint table as text, in the given units."""
+        ls = 1000.0 if length_unit == "mm" else 1.0
+        an = 180.0 / np.pi if angle_unit == "deg" else 1.0
+        rows = [
+            f"{'joint':>5} {'type':<9} {'x':>9} {'y':>9} {'z':>9} {'roll':>9} {'pitch':>9} {'yaw':>9}  axis",
+            f"{'':>5} {'':<9} {f'[{length_unit}]':>9} {f'[{length_unit}]':>9} {f'[{length_unit}]':>9} "
+            f"{f'[{angle_unit}]':>9} {f'[{angle_unit}]':>9} {f'[{angle_unit}]':>9}",
+        ]
+        for i, j in enumerate(self.links, 1):
+            xyz = " ".join(f"{v * ls:>9.5g}" for v in j.xyz)
+            rpy = " ".join(f"{v * an:>9.5g}" for v in j.rpy)
+            axis = "(" + ", ".join(f"{v:.4g}" for v in j.axis) + ")"
+            rows.append(f"{i:>5} {j.joint:<9} {xyz} {rpy}  {axis} {j.name}")
+        return "\n".join(rows)
+
+    def __str__(self) -> str:
+        text = f"{self.name} ({self.n} joints, URDF placements)\n{self.table()}"
+        if self.source:
+            text += f"\nsource: {self.source}"
+        return text

@@ -1,0 +1,57 @@
+"""The pose error of fixed link-parameter errors, first order beside exact (thesis program B.1)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from robacc.kinematics.robot import FloatArray, SerialArm
+
+__all__ = ["PoseError", "pose_error"]
+
+
+@dataclass(frozen=True)
+class PoseError:
+    """First-order and exact pose errors for one set of parameter errors (thesis program B.1).
+
+    Attributes
+    ----------
+    linear, nonlinear : array, shape (6,)
+        [dX, dY, dZ, deltaX, deltaY, deltaZ], m and rad. ``linear`` is J_e e; ``nonlinear`` is the
+        position difference of the exact poses and the rotation vector of R_actual R_nominal^T.
+    """
+
+    linear: FloatArray
+    nonlinear: FloatArray
+
+
+def pose_error(robot: SerialArm, q: ArrayLike, errors: ArrayLike) -> PoseError:
+    """Pose error of ``robot`` at ``q`` for fixed link-parameter errors (thesis Appendix B.1).
+
+    Parameters
+    ----------
+    q : array_like, shape (n,)
+    errors : array_like, shape (n, 5) or (5n,)
+        Parameter errors [dtheta, dd, da, dalpha, dbeta] per link, m and rad (for a
+        :class:`robacc.kinematics.Chain`, (n, 6): [dx, dy, dz, droll, dpitch, dyaw] per joint).
+
+    Examples
+    --------
+    >>> from robacc.kinematics import Link, Robot
+    >>> arm = Robot.from_links([Link(a=1.0)])
+    >>> e = pose_error(arm, [0.0], [1e-6, 0, 0, 0, 0])
+    >>> bool(np.allclose(e.linear, e.nonlinear, atol=1e-12))
+    True
+    """
+    from scipy.spatial.transform import Rotation
+
+    e = np.asarray(errors, dtype=np.float64).reshape(robot.params.shape)
+    qa = np.asarray(q, dtype=np.float64)
+    linear = robot.error_jacobian(qa) @ e.reshape(-1)
+    t0 = robot.fkine(qa)
+    t1 = robot.fkine(qa, robot.params + e)
+    rotvec = Rotation.from_matrix(t1[:3, :3] @ t0[:3, :3].T).as_rotvec()
+    nonlinear = np.concatenate([t1[:3, 3] - t0[:3, 3], rotvec])
+    return PoseError(linear=linear, nonlinear=nonlinear)

@@ -1,0 +1,468 @@
+"""The five-parameter kinematic model (thesis Appendix A) and the linear error model (chapter 2).
+
+Each link n has five parameters (theta_n, d_n, a_n, alpha_n, beta_n) and the transform
+
+    A_n = Rot(z, theta_n) Trans(z, d_n) Trans(x, a_n) Rot(x, alpha_n) Rot(y, beta_n)      (eq A.3)
+
+A revolute joint adds its variable q_n to theta_n, a prismatic one to d_n; the end-effector pose is
+T = base A_1 ... A_N tool. The extra rotation beta (Hayati; Veitschegger & Wu) keeps the model
+proportional when consecutive joint axes are parallel; with beta = 0 this is the standard DH link.
+
+The error Jacobian J_e(q), shape (6, 5N), maps small parameter errors e to the first-order pose error
+[dP; delta] = J_e e, in the base frame: delta the differential rotation and dP = delta x P + d the
+differential translation of the tool point P (eq 2.58). Columns are link-major
+[theta_1, d_1, a_1, alpha_1, beta_1, theta_2, ...] (eqs 2.60-2.74).
+
+Inside this module everything is SI (metres) and radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from types import MappingProxyType
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robacc.exceptions import InputError
+from robacc.kinematics import _kernels
+
+__all__ = [
+    "COMPONENTS",
+    "LENGTH_PARAMETERS",
+    "PARAMETERS",
+    "JointType",
+    "Link",
+    "Robot",
+    "SerialArm",
+    "arm_fields",
+    "links_from_mdh",
+]
+
+#: The five link parameters, in column order within a link.
+PARAMETERS: tuple[str, ...] = ("theta", "d", "a", "alpha", "beta")
+#: The six end-effector error components, in row order of the error Jacobian.
+COMPONENTS: tuple[str, ...] = ("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ")
+#: Which parameters are lengths (the others are angles).
+LENGTH_PARAMETERS = frozenset({"d", "a"})
+
+JointType = Literal["revolute", "prismatic"]
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link in the five-parameter form, SI units and radians.
+
+    Parameters
+    ----------
+    joint : {"revolute", "prismatic"}
+        A revolute joint adds q to ``theta``, a prismatic one adds q to ``d``.
+    theta, alpha, beta : float
+        Nominal angles, rad.
+    d, a : float
+        Nominal offsets, m.
+    limits : (float, float), optional
+        Joint range (rad for revolute, m for prismatic).
+
+    Examples
+    --------
+    >>> Link(a=0.4318).a
+    0.4318
+    """
+
+    joint: JointType = "revolute"
+    theta: float = 0.0
+    d: float = 0.0
+    a: float = 0.0
+    alpha: float = 0.0
+    beta: float = 0.0
+    limits: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if self.joint not in ("revolute", "prismatic"):
+            raise InputError("joint must be 'revolute' or 'prismatic'", key="joint", value=self.joint)
+        for name in PARAMETERS:
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise InputError("must be a number", key=name, value=value)
+            if not math.isfinite(value):
+                raise InputError("must be finite", key=name, value=value)
+            object.__setattr__(self, name, float(value))
+        if self.limits is not None:
+            try:
+                lo, hi = (float(v) for v in self.limits)
+            except (TypeError, ValueError):
+                raise InputError(
+                    "limits must be two numbers [lo, hi]", key="limits", value=self.limits
+                ) from None
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise InputError("limits must be finite with lo < hi", key="limits", value=self.limits)
+            object.__setattr__(self, "limits", (lo, hi))
+
+    @property
+    def params(self) -> tuple[float, float, float, float, float]:
+        """(theta, d, a, alpha, beta)."""
+        return (self.theta, self.d, self.a, self.alpha, self.beta)
+
+
+def _frozen(a: ArrayLike, shape: tuple[int, ...] | None = None) -> FloatArray:
+    arr = np.array(a, dtype=np.float64)
+    if shape is not None and arr.shape != shape:
+        raise InputError(f"must have shape {shape}", value=arr.shape)
+    arr.setflags(write=False)
+    return arr
+
+
+class SerialArm:
+    """What every serial arm model shares: joints base to tip, each with a type and a range, and a
+    table of error parameters, ``parameters`` per joint (link-major columns of the error Jacobian).
+
+    :class:`Robot` (five link parameters per joint) and :class:`robacc.kinematics.Chain` (a URDF joint's six
+    placement parameters) both are one.
+    """
+
+    links: tuple
+    base: FloatArray
+    tool: FloatArray
+    name: str
+    source: str
+    configurations: Mapping[str, FloatArray]
+    #: Names of the error parameters of one joint, in column order.
+    parameters: ClassVar[tuple[str, ...]] = PARAMETERS
+
+    @property
+    def n(self) -> int:
+        """Number of joints (= links)."""
+        return len(self.links)
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of error parameters, len(parameters) * n: the columns of the error Jacobian."""
+        return len(self.parameters) * self.n
+
+    @property
+    def revolute(self) -> NDArray[np.bool_]:
+        """shape (n,): True where the joint is revolute."""
+        return np.array([link.joint == "revolute" for link in self.links], dtype=np.bool_)
+
+    @property
+    def limits(self) -> FloatArray:
+        """Joint ranges, shape (n, 2); (-pi, pi) for a revolute joint without limits, and
+        (-inf, inf) for a prismatic one."""
+        out = np.empty((self.n, 2))
+        for i, link in enumerate(self.links):
+            if link.limits is not None:
+                out[i] = link.limits
+            else:
+                out[i] = (-np.pi, np.pi) if link.joint == "revolute" else (-np.inf, np.inf)
+        return out
+
+    def parameter_names(self) -> list[str]:
+        """Column names of the error Jacobian: ``theta1, d1, a1, alpha1, beta1, theta2, ...``."""
+        return [f"{p}{i + 1}" for i in range(self.n) for p in self.parameters]
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by fields, the read-only configurations as a plain dict (to Dask workers, say)."""
+        state = {f.name: getattr(self, f.name) for f in fields(self)}  # type: ignore[arg-type]
+        state["configurations"] = dict(state["configurations"])
+        return (_rebuild, (type(self), state))
+
+    def _batch(
+        self, q: ArrayLike, params: ArrayLike | None
+    ) -> tuple[tuple[int, ...], FloatArray, FloatArray]:
+        """The broadcast batch shape of q (..., n) and parameter tables (..., n, p), and both flattened
+        C-contiguous to (B, n) and (B, n, p), or to a single row where one does not vary."""
+        width = len(self.parameters)
+        qa = np.asarray(q, dtype=np.float64)
+        if qa.ndim == 0 or qa.shape[-1] != self.n:
+            raise InputError(
+                f"{self.name} has {self.n} joints; q needs shape (..., {self.n})",
+                key="q",
+                value=qa.shape,
+            )
+        pa = self.params if params is None else np.asarray(params, dtype=np.float64)
+        if pa.ndim < 2 or pa.shape[-2:] != (self.n, width):
+            raise InputError(
+                f"parameter tables need shape (..., {self.n}, {width})", key="params", value=pa.shape
+            )
+        batch = np.broadcast_shapes(qa.shape[:-1], pa.shape[:-2])
+        size = math.prod(batch)
+
+        def flat(a: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+            if math.prod(a.shape[: a.ndim - len(tail)]) == 1:
+                return np.ascontiguousarray(a.reshape((1, *tail)))
+            return np.ascontiguousarray(np.broadcast_to(a, batch + tail).reshape((size, *tail)))
+
+        return batch, flat(qa, (self.n,)), flat(pa, (self.n, width))
+
+    # what each kind of arm implements
+    @property
+    def params(self) -> FloatArray:
+        """Nominal error-parameter table, shape (n, len(parameters))."""
+        raise NotImplementedError
+
+    def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Tool pose, shape (..., 4, 4), optionally with another parameter table (..., n, p)."""
+        raise NotImplementedError
+
+    def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Error Jacobian, shape (..., 6, n_parameters): rows [dP; delta] in the base frame."""
+        raise NotImplementedError
+
+    def with_params(
+        self, params: ArrayLike, *, name: str | None = None, source: str | None = None
+    ) -> SerialArm:
+        """The same arm with another nominal parameter table."""
+        raise NotImplementedError
+
+    def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
+        """The parameter table as text, in the given units."""
+        raise NotImplementedError
+
+
+def arm_fields(
+    links: tuple[Any, ...],
+    base: ArrayLike | None,
+    tool: ArrayLike | None,
+    name: str,
+    source: str,
+    configurations: Mapping[str, ArrayLike] | None,
+) -> dict[str, Any]:
+    """The checked, read-only fields of a serial arm (any :class:`SerialArm`): 4x4 base and tool
+    (identity by default) and named configurations of one value per joint."""
+    configs = {}
+    for key, q in (configurations or {}).items():
+        arr = _frozen(q)
+        if arr.shape != (len(links),):
+            raise InputError(f"configuration needs {len(links)} joint values", key=key, value=arr.tolist())
+        configs[key] = arr
+    return {
+        "links": links,
+        "base": _frozen(np.eye(4) if base is None else base, (4, 4)),
+        "tool": _frozen(np.eye(4) if tool is None else tool, (4, 4)),
+        "name": name,
+        "source": source,
+        "configurations": MappingProxyType(configs),
+    }
+
+
+def _rebuild(cls: type, state: dict[str, Any]) -> Any:
+    obj = cls(**state)
+    object.__setattr__(obj, "configurations", MappingProxyType(state["configurations"]))
+    return obj
+
+
+@dataclass(frozen=True, eq=False)
+class Robot(SerialArm):
+    """An immutable serial arm: links base to tip, with base and tool transforms.
+
+    Build one with :meth:`Robot.from_links`, :func:`robacc.load_robot` or :func:`robacc.models.get`.
+
+    Attributes
+    ----------
+    links : tuple of Link
+    base, tool : array, shape (4, 4)
+    name, source : str
+        A name and where the numbers come from.
+    configurations : mapping of str to array, shape (n,)
+        Named configurations from the source (``zero``, ``ready``, ...), rad / m.
+    """
+
+    links: tuple[Link, ...]
+    base: FloatArray
+    tool: FloatArray
+    name: str = "robot"
+    source: str = ""
+    configurations: Mapping[str, FloatArray] = field(default_factory=dict)
+
+    @classmethod
+    def from_links(
+        cls,
+        links: Iterable[Link],
+        base: ArrayLike | None = None,
+        tool: ArrayLike | None = None,
+        *,
+        name: str = "robot",
+        source: str = "",
+        configurations: Mapping[str, ArrayLike] | None = None,
+    ) -> Robot:
+        """A robot from its links (base to tip) and optional 4x4 base and tool transforms.
+
+        Examples
+        --------
+        >>> arm = Robot.from_links([Link(a=1.0), Link(a=1.0)])
+        >>> arm.fkine([0.0, np.pi / 2])[:3, 3].round(12)
+        array([1., 1., 0.])
+        """
+        links = tuple(links)
+        if not links:
+            raise InputError("a robot needs at least one link", key="robot.link")
+        for link in links:
+            if not isinstance(link, Link):
+                raise InputError("links must be robacc.Link objects", value=link)
+        return cls(**arm_fields(links, base, tool, name, source, configurations))
+
+    @property
+    def params(self) -> FloatArray:
+        """Nominal link-parameter table, shape (n, 5): [theta, d, a, alpha, beta] per link."""
+        return np.array([link.params for link in self.links], dtype=np.float64)
+
+    # --- kinematics ---------------------------------------------------------------------------
+    def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """Pose of the tool frame, T = base A_1 ... A_N tool (thesis eqs A.3, 2.28).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+            Joint values, rad (revolute) or m (prismatic).
+        params : array_like, shape (..., n, 5), optional
+            Link-parameter tables [theta, d, a, alpha, beta] to use instead of the nominal one, e.g.
+            nominal + sampled errors for Monte Carlo. Broadcasts against q.
+
+        Returns
+        -------
+        array, shape (..., 4, 4)
+
+        Examples
+        --------
+        >>> arm = Robot.from_links([Link(a=1.0)])
+        >>> arm.fkine([[0.0], [np.pi / 2]])[:, :2, 3].round(12)
+        array([[1., 0.],
+               [0., 1.]])
+        """
+        batch, qf, pf = self._batch(q, params)
+        out = np.empty((qf.shape[0] if pf.shape[0] == 1 else pf.shape[0], 4, 4))
+        if out.shape[0] != math.prod(batch):
+            out = np.empty((math.prod(batch), 4, 4))
+        _kernels.fkine_kernel(qf, pf, self.revolute, self.base, self.tool, out)
+        return out.reshape((*batch, 4, 4))
+
+    def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+        """The error Jacobian J_e(q) of thesis eqs 2.60-2.74, computed analytically.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., n)
+        params : array_like, shape (..., n, 5), optional
+            Link tables to linearize about (default: nominal).
+
+        Returns
+        -------
+        array, shape (..., 6, 5n)
+            Rows [dX, dY, dZ, deltaX, deltaY, deltaZ] in the base frame (m per unit, rad per unit);
+            columns link-major [theta_1, d_1, a_1, alpha_1, beta_1, theta_2, ...].
+
+        Examples
+        --------
+        The thesis' 1-DOF arm (eq 4.14): dY = a1 cos(q1) dtheta1 + sin(q1) da1.
+
+        >>> arm = Robot.from_links([Link(a=1.0)])
+        >>> arm.error_jacobian([0.0])[1, [0, 2]].round(12)
+        array([1., 0.])
+        """
+        batch, qf, pf = self._batch(q, params)
+        out = np.empty((math.prod(batch), 6, 5 * self.n))
+        _kernels.error_jacobian_kernel(qf, pf, self.revolute, self.base, self.tool, out)
+        return out.reshape((*batch, 6, 5 * self.n))
+
+    def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> Robot:
+        """The same arm with another nominal link table (n, 5), e.g. a calibrated one."""
+        table = np.asarray(params, dtype=np.float64).reshape(self.n, 5)
+        links = [
+            Link(
+                link.joint,
+                float(row[0]),
+                float(row[1]),
+                float(row[2]),
+                float(row[3]),
+                float(row[4]),
+                link.limits,
+            )
+            for row, link in zip(table, self.links, strict=True)
+        ]
+        return Robot.from_links(
+            links,
+            self.base,
+            self.tool,
+            name=self.name if name is None else name,
+            source=self.source if source is None else source,
+            configurations=dict(self.configurations),
+        )
+
+    def table(self, length_unit: str = "m", angle_unit: str = "deg") -> str:
+        """The link table as text, in the given units."""
+        ls = 1000.0 if length_unit == "mm" else 1.0
+        an = 180.0 / np.pi if angle_unit == "deg" else 1.0
+        head = (
+            f"{'link':>4} {'joint':<9} {'theta':>10} {'d':>10} {'a':>10} {'alpha':>10} {'beta':>10}  limits"
+        )
+        units = (
+            f"{'':>4} {'':<9} {f'[{angle_unit}]':>10} {f'[{length_unit}]':>10} "
+            f"{f'[{length_unit}]':>10} {f'[{angle_unit}]':>10} {f'[{angle_unit}]':>10}"
+        )
+        rows = [head, units]
+        for i, link in enumerate(self.links, 1):
+            qs = an if link.joint == "revolute" else ls
+            lim = "-" if link.limits is None else f"[{link.limits[0] * qs:g}, {link.limits[1] * qs:g}]"
+            rows.append(
+                f"{i:>4} {link.joint:<9} {link.theta * an:>10.5g} {link.d * ls:>10.5g} "
+                f"{link.a * ls:>10.5g} {link.alpha * an:>10.5g} {link.beta * an:>10.5g}  {lim}"
+            )
+        return "\n".join(rows)
+
+    def __str__(self) -> str:
+        text = f"{self.name} ({self.n} joints)\n{self.table()}"
+        if not np.allclose(self.base, np.eye(4)):
+            text += f"\nbase =\n{np.array2string(self.base, precision=5, suppress_small=True)}"
+        if not np.allclose(self.tool, np.eye(4)):
+            text += f"\ntool =\n{np.array2string(self.tool, precision=5, suppress_small=True)}"
+        if self.source:
+            text += f"\nsource: {self.source}"
+        return text
+
+
+def links_from_mdh(
+    rows: Sequence[Mapping[str, float | str]],
+) -> tuple[list[Link], FloatArray]:
+    """Convert a modified (Craig) DH table exactly into this link form.
+
+    Craig's link i is Rot(x, alpha_{i-1}) Trans(x, a_{i-1}) Rot(z, theta_i) Trans(z, d_i). Since
+    Rot(x) and Trans(x) commute, the chain regroups into
+    [Rot(x, alpha_0) Trans(x, a_0)] prod_i [Rot(z, theta_i) Trans(z, d_i) Trans(x, a_i) Rot(x, alpha_i)],
+    so link i here takes theta_i, d_i from row i and a, alpha from row i + 1 (zero for the last), and
+    the first row's a_0, alpha_0 become the base transform. Note that the errors of a and alpha are
+    then attached to the link before the one Craig's table lists them with.
+
+    Parameters
+    ----------
+    rows : sequence of mappings with keys ``a``, ``alpha``, ``d``, ``theta`` (m, rad) and optional
+        ``joint`` and ``limits``.
+
+    Returns
+    -------
+    links : list of Link
+    base : array, shape (4, 4)
+    """
+    links = []
+    for i, row in enumerate(rows):
+        nxt = rows[i + 1] if i + 1 < len(rows) else {"a": 0.0, "alpha": 0.0}
+        lim = row.get("limits")
+        links.append(
+            Link(
+                joint=str(row.get("joint", "revolute")),  # type: ignore[arg-type]
+                theta=float(row.get("theta", 0.0)),
+                d=float(row.get("d", 0.0)),
+                a=float(nxt.get("a", 0.0)),
+                alpha=float(nxt.get("alpha", 0.0)),
+                limits=None if lim is None else tuple(lim),  # type: ignore[arg-type]
+            )
+        )
+    a0, al0 = float(rows[0].get("a", 0.0)), float(rows[0].get("alpha", 0.0))
+    base = np.eye(4)
+    base[1:3, 1:3] = [[math.cos(al0), -math.sin(al0)], [math.sin(al0), math.cos(al0)]]
+    base[0, 3] = a0
+    return links, base

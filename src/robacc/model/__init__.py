@@ -1,0 +1,23 @@
+"""The question being asked, as data: where the arm works (:class:`Workspace`), how each link
+parameter can be wrong (:class:`ErrorModel`), and the whole study (:class:`Study`). Dataclasses only:
+reading them from files is :mod:`robacc.io`, answering them is :mod:`robacc.propagation`.
+"""
+
+from robacc.model.error_model import ErrorModel, Region, Regions, parameter_index, parameter_label
+from robacc.model.study import DEFAULT_QUANTILES, Output, Study
+from robacc.model.workspace import Restriction, Workspace, selector, wrap_angle
+
+__all__ = [
+    "DEFAULT_QUANTILES",
+    "ErrorModel",
+    "Output",
+    "Region",
+    "Regions",
+    "Restriction",
+    "Study",
+    "Workspace",
+    "parameter_index",
+    "parameter_label",
+    "selector",
+    "wrap_angle",
+]

@@ -1,0 +1,159 @@
+"""Where the robot works: one fixed configuration, or a random one uniform over a restricted box.
+
+A random configuration is uniform over the box ``ranges`` of joint values, restricted by any number
+of conditions ``from <= wrap(q_i + q_j + ...) < to`` (thesis 3.3, 4.2: sub-workvolumes chosen by a joint
+angle or by the absolute angle of a link in a vertical plane). Sums of angles are wrapped into
+[-pi, pi) before they are compared.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robacc.exceptions import InputError
+
+__all__ = ["Restriction", "Workspace", "selector", "wrap_angle"]
+
+FloatArray = NDArray[np.float64]
+
+
+def wrap_angle(x: ArrayLike) -> FloatArray:
+    """Wrap angles into [-pi, pi).
+
+    >>> wrap_angle([np.pi, -np.pi, 3 * np.pi / 2]).round(6).tolist()
+    [-3.141593, -3.141593, -1.570796]
+    """
+    return np.mod(np.asarray(x, dtype=np.float64) + np.pi, 2 * np.pi) - np.pi
+
+
+def selector(q: ArrayLike, joints: tuple[int, ...]) -> FloatArray:
+    """wrap(sum of q over ``joints``) (0-based joint indices), shape (...)."""
+    qa = np.asarray(q, dtype=np.float64)
+    return wrap_angle(qa[..., list(joints)].sum(axis=-1))
+
+
+@dataclass(frozen=True)
+class Restriction:
+    """Keep configurations with lo <= wrap(sum q[joints]) < hi (rad; joints 0-based)."""
+
+    joints: tuple[int, ...]
+    lo: float
+    hi: float
+
+    def holds(self, q: ArrayLike) -> NDArray[np.bool_]:
+        s = selector(q, self.joints)
+        return (s >= self.lo) & (s < self.hi)
+
+    def label(self) -> str:
+        return " + ".join(f"q{j + 1}" for j in self.joints)
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """A fixed configuration ``q`` (shape (n,)), or a box ``ranges`` (shape (n, 2)) with restrictions.
+
+    Examples
+    --------
+    >>> ws = Workspace.box([[-np.pi / 2, np.pi / 2]] * 2, [Restriction((0, 1), 0.0, 0.26)])
+    >>> q = ws.sample(np.random.default_rng(0), 1000)
+    >>> bool(np.all(ws.contains(q)))
+    True
+    """
+
+    q: FloatArray | None = None
+    ranges: FloatArray | None = None
+    restrictions: tuple[Restriction, ...] = ()
+
+    @classmethod
+    def fixed(cls, q: ArrayLike) -> Workspace:
+        arr = np.array(q, dtype=np.float64)
+        arr.setflags(write=False)
+        return cls(q=arr)
+
+    @classmethod
+    def box(
+        cls, ranges: ArrayLike, restrictions: tuple[Restriction, ...] | list[Restriction] = ()
+    ) -> Workspace:
+        arr = np.array(ranges, dtype=np.float64)
+        if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(arr[:, 0] <= arr[:, 1]):
+            raise InputError("ranges must be [[lo, hi], ...] with lo <= hi", key="configuration.ranges")
+        arr.setflags(write=False)
+        return cls(ranges=arr, restrictions=tuple(restrictions))
+
+    @property
+    def is_fixed(self) -> bool:
+        return self.q is not None
+
+    @property
+    def n(self) -> int:
+        return int(self.q.shape[0]) if self.q is not None else int(self.ranges.shape[0])  # type: ignore[union-attr]
+
+    def contains(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """Whether configurations q (..., n) belong to the workspace (box and every restriction)."""
+        qa = np.asarray(q, dtype=np.float64)
+        if self.q is not None:
+            return np.all(np.isclose(qa, self.q, rtol=0, atol=1e-12), axis=-1)
+        assert self.ranges is not None
+        ok = np.all((qa >= self.ranges[:, 0]) & (qa <= self.ranges[:, 1]), axis=-1)
+        for r in self.restrictions:
+            ok &= r.holds(qa)
+        return ok
+
+    def acceptance(self, rng: np.random.Generator | None = None, trials: int = 200_000) -> float:
+        """Fraction of the box that the restrictions keep (estimated; 1 without restrictions)."""
+        if self.q is not None or not self.restrictions:
+            return 1.0
+        rng = rng or np.random.default_rng(0)
+        return float(self.contains(self._uniform_box(rng, trials)).mean())
+
+    def _uniform_box(self, rng: np.random.Generator, size: int) -> FloatArray:
+        assert self.ranges is not None
+        lo, hi = self.ranges[:, 0], self.ranges[:, 1]
+        return lo + (hi - lo) * rng.random((size, self.n))
+
+    def sample(self, rng: np.random.Generator, size: int) -> FloatArray:
+        """``size`` configurations, uniform over the restricted box (rejection sampling), (size, n)."""
+        if self.q is not None:
+            return np.broadcast_to(self.q, (size, self.n)).copy()
+        out = np.empty((size, self.n))
+        filled = 0
+        rate = max(self.acceptance(rng, 20_000), 1e-4) if self.restrictions else 1.0
+        while filled < size:
+            batch = self._uniform_box(rng, math.ceil((size - filled) / rate * 1.1) + 16)
+            keep = batch[self.contains(batch)]
+            take = min(size - filled, keep.shape[0])
+            out[filled : filled + take] = keep[:take]
+            filled += take
+            if keep.shape[0] == 0 and rate <= 1e-4:
+                raise InputError(
+                    "the restrictions leave no configurations in the ranges", key="configuration.restrict"
+                )
+        return out
+
+    def selector_intervals(self, joints: tuple[int, ...]) -> list[tuple[float, float]]:
+        """The values wrap(sum q[joints]) can take, as disjoint intervals in [-pi, pi).
+
+        Exact for the box; restrictions on exactly the same joints narrow it further. Used to check at
+        load time that configuration-dependent errors cover every configuration the study reaches.
+        """
+        if self.q is not None:
+            s = float(selector(self.q, joints))
+            return [(s, s)]
+        assert self.ranges is not None
+        lo = float(self.ranges[list(joints), 0].sum())
+        hi = float(self.ranges[list(joints), 1].sum())
+        if hi - lo >= 2 * math.pi:
+            parts = [(-math.pi, math.pi)]
+        else:
+            a, b = float(wrap_angle(lo)), float(wrap_angle(lo)) + (hi - lo)
+            parts = [(a, min(b, math.pi))] + ([(-math.pi, b - 2 * math.pi)] if b > math.pi else [])
+        for r in self.restrictions:
+            if tuple(sorted(r.joints)) == tuple(sorted(joints)):
+                parts = [
+                    (max(a, r.lo), min(b, r.hi)) for a, b in parts if max(a, r.lo) < min(b, r.hi) or a == b
+                ]
+        return parts

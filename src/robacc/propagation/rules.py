@@ -1,0 +1,286 @@
+"""Configuration rules: which quadrature nodes each component gets over a random configuration (orders from
+the features' sweep, breakpoints graded toward degenerate planes, a node budget)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from robacc.kinematics import COMPONENTS
+from robacc.model import Study, wrap_angle
+from robacc.propagation.quadrature import (
+    NODE_BUDGET,
+    Boundary,
+    ConfigurationNodes,
+    configuration_nodes,
+    sweep_orders,
+)
+
+__all__ = [
+    "GRADING_LEVELS",
+    "GRADING_RATIO",
+    "configuration_rules",
+    "degenerate_planes",
+    "feature_sweep",
+    "robot_rows",
+]
+
+
+def configuration_rules(
+    study: Study,
+    components: tuple[str, ...],
+    *,
+    points: int = 401,
+    order: int | None = None,
+    qmc_points: int | None = None,
+    seed: int = 0,
+) -> list[tuple[str, ConfigurationNodes, Any]]:
+    """(component, configuration nodes, error Jacobian at them (M, 6, 5n)) for every component: the
+    rules :func:`propagate` uses (see :func:`_node_groups`), for analyses that must agree with it."""
+    groups = _node_groups(
+        replace(study, output=replace(study.output, envelope=None)),
+        components,
+        points,
+        order,
+        qmc_points,
+        seed,
+    )
+    return [(c, g.nodes, g.jac) for g in groups for c in g.components]
+
+
+@dataclass
+class _Group:
+    """Components (and perhaps the envelope) that share one configuration rule and its Jacobians."""
+
+    components: tuple[str, ...]
+    envelope: bool
+    nodes: ConfigurationNodes
+    jac: Any
+    coarse: ConfigurationNodes | None
+    coarse_jac: Any
+
+
+def _node_groups(
+    study: Study,
+    comps: tuple[str, ...],
+    points: int,
+    order: int | None,
+    qmc_points: int | None,
+    seed: int,
+) -> list[_Group]:
+    """The configuration rules: one for everything at a fixed configuration or with Sobol points
+    (more than three free joints); otherwise one per component, each with the per-joint orders its
+    own :func:`feature_sweep` asks for (or ``order`` for every joint the component depends on; one
+    that does not move it needs few nodes) and its own breakpoints graded toward the planes where
+    its spread vanishes (:func:`degenerate_planes`), and one for the envelope over dX, dY, dZ
+    together. Components whose rules agree share them."""
+    ws, robot = study.workspace, study.robot
+    boundaries = [Boundary(j, v) for j, v in study.errors.boundaries()]
+    envelope = study.output.envelope is not None
+
+    def group(
+        members: tuple[str, ...],
+        env: bool,
+        orders: int | list[int] | None,
+        planes: list[Boundary] | None = None,
+    ) -> _Group:
+        graded = boundaries + (planes or [])
+        nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
+        for _ in range(4):  # breakpoints multiply the pieces: keep a chosen rule within its budget
+            if (
+                order is not None
+                or not isinstance(orders, list)
+                or nodes.size <= NODE_BUDGET
+                or max(orders) <= 3
+            ):
+                break
+            shrink = (NODE_BUDGET / nodes.size) ** (1 / _free(ws))
+            orders = [max(3, int(o * shrink)) if o > 1 else o for o in orders]
+            nodes = configuration_nodes(ws, graded, order=orders, points=qmc_points, seed=seed)
+        jac = robot.error_jacobian(nodes.q)
+        coarse = coarse_jac = None
+        if not ws.is_fixed and nodes.size > 1:
+            half = (
+                [max(2, o // 2) if o else 0 for o in orders]
+                if isinstance(orders, list)
+                else max(2, (orders or 12) // 2)
+            )
+            coarse = configuration_nodes(
+                ws, graded, order=half, points=(qmc_points or 2**13) // 4, seed=seed + 1
+            )
+            coarse_jac = robot.error_jacobian(coarse.q)
+        return _Group(members, env, nodes, jac, coarse, coarse_jac)
+
+    if ws.is_fixed or _free(ws) > 3:
+        return [group(comps, envelope, order)]
+    assert ws.ranges is not None
+    position = ("dX", "dY", "dZ")
+    needed = tuple(dict.fromkeys(comps + (position if envelope else ())))
+    sweeps = dict(zip(needed, feature_sweep(study, needed, points, np.random.default_rng(seed)), strict=True))
+    # a joint that neither moves a component's coefficients, nor switches an error's region, nor
+    # takes part in a restriction is integrated out exactly by one node (order 0)
+    coupled = {j for joints, _ in study.errors.boundaries() for j in joints}
+    coupled |= {j for r in ws.restrictions for j in r.joints}
+    moving = ws.ranges[:, 1] > ws.ranges[:, 0]
+
+    def orders_for(sweep: Any) -> list[int]:
+        assert ws.ranges is not None
+        idle = moving & (sweep < 1e-6) & ~np.isin(np.arange(ws.n), sorted(coupled))
+        if order is None:
+            ranges = np.where(idle[:, None], ws.ranges[:, :1], ws.ranges)  # an idle joint takes no budget
+            orders = sweep_orders(sweep, ranges, _free(ws))
+        else:
+            orders = [int(order) if moving[j] else 1 for j in range(ws.n)]
+        return [0 if idle[j] else o for j, o in enumerate(orders)]
+
+    planes = {c: degenerate_planes(study, (c,), np.random.default_rng(seed)) for c in needed}
+    by_rule: dict[tuple[Any, ...], list[str]] = {}
+    for c in comps:
+        key = (tuple(orders_for(sweeps[c])), tuple((b.joints, b.values) for b in planes[c]))
+        by_rule.setdefault(key, []).append(c)
+    groups = [
+        group(tuple(members), False, list(key[0]), planes[members[0]]) for key, members in by_rule.items()
+    ]
+    if envelope:
+        sweep = np.max([sweeps[c] for c in position], axis=0)
+        groups.append(group((), True, orders_for(sweep), _union([b for c in position for b in planes[c]])))
+    return groups
+
+
+def _union(boundaries: list[Boundary]) -> list[Boundary]:
+    """Single-joint boundaries merged per joint (the envelope's rule: every position component's)."""
+    values: dict[tuple[int, ...], set[float]] = {}
+    for b in boundaries:
+        values.setdefault(b.joints, set()).update(b.values)
+    return [Boundary(j, tuple(sorted(v))) for j, v in sorted(values.items())]
+
+
+def _free(ws: Any) -> int:
+    return int(np.sum(ws.ranges[:, 1] > ws.ranges[:, 0]))
+
+
+#: geometric grading toward a hyperplane q_j = c where a component's conditional spread vanishes:
+#: breakpoints at c -+ (half the joint's range) * GRADING_RATIO^k, k = 1 .. GRADING_LEVELS
+GRADING_LEVELS = 3
+
+
+GRADING_RATIO = 0.25
+
+
+def degenerate_planes(study: Study, components: tuple[str, ...], rng: np.random.Generator) -> list[Boundary]:
+    """Breakpoints graded toward the axis-aligned hyperplanes q_j = c on which a component's
+    conditional spread vanishes (every error coefficient J_ck(q) zero: the thesis 1-DOF arm's dY at
+    q = 0, the 3-DOF arm's dZ with link 2 vertical and link 3 along it, ...).
+
+    Near such configurations the conditional densities shrink to a point, the mixture's density
+    has a cusp at the component's mean, and a Gauss rule converges only algebraically there (its
+    error ~ order^-1.3 for the 3-DOF arm's dZ). Pieces shrinking geometrically toward the
+    plane restore fast convergence (hp-quadrature): order 16 with three levels beats order 96
+    without.
+
+    The degenerate configurations are found by Gauss-Newton on J_c(q) = 0 (columns scaled by each
+    error's largest std), batched from the 32 sampled configurations of smallest spread; a joint
+    value c shared (to 1e-6 rad) by two or more of them that differ in another joint is a plane
+    (an isolated degenerate configuration is left to the rule). Returns Boundary objects for
+    :func:`robacc.propagation.quadrature.gauss_nodes` (which treats them as breakpoints)."""
+    model, ws = study.errors, study.workspace
+    active = model.active
+    assert ws.ranges is not None
+    lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
+    free = np.flatnonzero(hi > lo)
+    if not active or not free.size:
+        return []
+    scale = np.array([max(d.std() for d in model.choices(k)) for k in active])
+    cuts: dict[int, set[float]] = {}
+    for name in components:
+        row = COMPONENTS.index(name)
+
+        def residual(q: Any, row: int = row) -> Any:
+            return study.robot.error_jacobian(q)[:, row][:, active] * scale  # (S, K)
+
+        q = ws.sample(rng, 2048)
+        size = np.linalg.norm(residual(q), axis=1)
+        top = float(size.max())
+        if top == 0:
+            continue
+        q = q[np.argsort(size)[:32]].copy()
+        h = 1e-6
+        for _ in range(25):
+            f = residual(q)
+            steps = np.zeros((free.size, q.shape[1]))
+            steps[np.arange(free.size), free] = h
+            grad = np.stack(
+                [(residual(q + d) - residual(q - d)) / (2 * h) for d in steps], axis=-1
+            )  # (S, K, F)
+            move = -np.einsum("sfk,sk->sf", np.linalg.pinv(grad), f)
+            q[:, free] = np.clip(q[:, free] + move, lo[free], hi[free])
+        found = q[np.linalg.norm(residual(q), axis=1) < 1e-9 * top]
+        for j in free:
+            if not study.robot.revolute[j]:
+                continue  # breakpoints are angles (wrapped sums); a prismatic joint keeps its rule
+            v = np.sort(found[:, j])
+            clusters = np.split(v, np.flatnonzero(np.diff(v) >= 1e-6) + 1)  # values within 1e-6 rad
+            for c in (float(np.median(cl)) for cl in clusters if cl.size >= 2):
+                on = found[np.abs(found[:, j] - c) < 1e-6]
+                others = [i for i in free if i != j]
+                if others and np.ptp(on[:, others], axis=0).max() < 1e-3:
+                    continue  # an isolated configuration, not a plane: grading every joint toward it
+                    # would multiply the tensor rule for a set of measure zero in each direction
+                half = 0.5 * (hi[j] - lo[j])
+                for k in range(1, GRADING_LEVELS + 1):
+                    for x in (c - half * GRADING_RATIO**k, c + half * GRADING_RATIO**k):
+                        if lo[j] < x < hi[j]:
+                            cuts.setdefault(int(j), set()).add(round(float(x), 9))
+    return [
+        Boundary((j,), tuple(sorted(wrap_angle(np.array(sorted(v))).tolist())))
+        for j, v in sorted(cuts.items())
+    ]
+
+
+def feature_sweep(study: Study, components: tuple[str, ...], points: int, rng: np.random.Generator) -> Any:
+    """Per component and joint, how many grid cells the features of a conditional density (the edges
+    and peaks of the scaled inputs, at J_ck(q) times their value) cross per pi rad of that joint, the
+    most over 64 sampled configurations; shape (len(components), n). The configuration rule needs
+    about a node per cell crossed before the mixture of conditional densities stops rippling."""
+    model, ws = study.errors, study.workspace
+    active = model.active
+    n = ws.n
+    if not active:
+        return np.zeros((len(components), n))
+    rows = [COMPONENTS.index(c) for c in components]
+    q = ws.sample(rng, 64)
+    reach = np.zeros(len(active))  # the furthest a feature of input k sits from 0
+    second = np.zeros(len(active))  # its second moment
+    for i, k in enumerate(active):
+        for d in model.choices(k):
+            lo, hi = d.support()
+            far = max(abs(lo), abs(hi)) if np.isfinite([lo, hi]).all() else abs(d.mean()) + 4 * d.std()
+            reach[i] = max(reach[i], far)
+            second[i] = max(second[i], d.var() + d.mean() ** 2)
+    jac = robot_rows(study, q, rows, active)  # (S, C, K)
+    width = np.minimum(
+        2 * (np.abs(jac) * reach).sum(axis=2).max(axis=0),
+        16 * np.sqrt((jac**2 * second).sum(axis=2).mean(axis=0)),
+    )
+    dx = np.maximum(width / (points - 1), 1e-300)  # (C,)
+    sweep = np.zeros((len(components), n))
+    h = 1e-5
+    for j in range(n):
+        assert ws.ranges is not None
+        if ws.ranges[j, 1] <= ws.ranges[j, 0]:
+            continue
+        step = np.zeros(n)
+        step[j] = h
+        djac = (robot_rows(study, q + step, rows, active) - robot_rows(study, q - step, rows, active)) / (
+            2 * h
+        )
+        rate = (np.abs(djac) * reach).sum(axis=2).max(axis=0)  # (C,)
+        sweep[:, j] = np.pi * rate / dx
+    return sweep
+
+
+def robot_rows(study: Study, q: Any, rows: list[int], active: list[int]) -> Any:
+    """The error Jacobian's ``rows`` and ``active`` columns at configurations q, (S, len(rows), K)."""
+    return study.robot.error_jacobian(q)[:, rows][:, :, active]

@@ -1,0 +1,303 @@
+"""Study files: the spec's examples load with the right values, and every mistake is named."""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from robacc import distributions as D
+from robacc.cli import main
+from robacc.exceptions import InputError
+from robacc.io import load_study
+from robacc.model import ErrorModel, Region, Regions, Workspace, parameter_index, wrap_angle
+
+SPEC = Path(__file__).parents[1] / "fixtures" / "spec"
+STUDIES = sorted(p for p in SPEC.glob("*.toml") if p.name != "myarm.toml")
+MM, DEG = 1e-3, math.pi / 180
+
+
+@pytest.mark.parametrize("path", STUDIES, ids=[p.stem for p in STUDIES])
+def test_spec_examples_load(path: Path) -> None:
+    study = load_study(path)
+    assert study.errors.active
+    code = CliRunner().invoke(main, ["check", str(path)])
+    assert code.exit_code == 0, code.output
+
+
+def test_fixed_pose_values() -> None:
+    s = load_study(SPEC / "fixed_pose.toml")
+    assert s.units.length == "mm" and s.units.angle == "deg"
+    np.testing.assert_allclose(s.workspace.q, np.radians([30, 30, 30]))
+    e = s.errors
+    d2 = e.entries[parameter_index(2, "d")]
+    assert isinstance(d2, D.Normal) and d2.sigma == pytest.approx(0.1 * MM)
+    al3 = e.entries[parameter_index(3, "alpha")]
+    assert isinstance(al3, D.Uniform) and al3.hi == pytest.approx(0.02 * DEG)
+    th1 = e.entries[parameter_index(1, "theta")]
+    assert isinstance(th1, D.Uniform) and th1.lo == pytest.approx(-0.5 * DEG)
+    assert parameter_index(2, "theta") not in e.entries  # unnamed: exactly zero
+    assert parameter_index(1, "beta") not in e.entries
+    assert s.output.envelope == pytest.approx(0.5 * MM)
+    assert s.output.quantiles == (0.00135, 0.5, 0.99865)
+
+
+def test_robot_file_and_families() -> None:
+    s = load_study(SPEC / "robot_file.toml")
+    assert s.robot.name == "myarm" and s.robot.links[2].joint == "prismatic"
+    assert s.robot.base[2, 3] == pytest.approx(0.66)
+    np.testing.assert_allclose(s.workspace.q, [30 * DEG, 30 * DEG, 0.15])
+    d3 = s.errors.entries[parameter_index(3, "d")]
+    assert isinstance(d3, D.Mixture) and d3.weights.tolist() == [0.7, 0.3]
+    assert d3.mean() == pytest.approx(0.3 * 0.1 * MM)
+    b1 = s.errors.entries[parameter_index(1, "beta")]
+    assert isinstance(b1, D.Normal) and b1.mean() == pytest.approx(0.002 * DEG)
+    a2 = s.errors.entries[parameter_index(2, "a")]
+    assert isinstance(a2, D.Triangular) and a2.mode == pytest.approx(0.02 * MM)
+
+
+def test_inline_robot_beta_from_moments_empirical_fixed() -> None:
+    s = load_study(SPEC / "inline_robot.toml")
+    th = s.errors.entries[parameter_index(1, "theta")]
+    assert isinstance(th, D.Beta)
+    assert th.mean() == pytest.approx(0.05 * DEG) and th.std() == pytest.approx(0.1 * DEG)
+    a1 = s.errors.entries[parameter_index(1, "a")]
+    assert isinstance(a1, D.Empirical) and a1.samples.max() == pytest.approx(0.11 * MM)
+    d2 = s.errors.entries[parameter_index(2, "d")]
+    assert isinstance(d2, D.Fixed) and d2.value == pytest.approx(0.2 * MM)
+
+
+def test_regions_example() -> None:
+    s = load_study(SPEC / "regions.toml")
+    assert not s.workspace.is_fixed and len(s.workspace.restrictions) == 1
+    th1 = s.errors.entries[parameter_index(1, "theta")]
+    assert isinstance(th1, D.Mirrored) and th1.mean() == pytest.approx(-Beta24_mean() * DEG)
+    th2 = s.errors.entries[parameter_index(2, "theta")]
+    assert isinstance(th2, Regions) and th2.by == (0, 1)
+    q = s.workspace.sample(np.random.default_rng(0), 500)
+    assert np.all(s.errors.assign(parameter_index(2, "theta"), q) == 0)
+    assert np.all((wrap_angle(q.sum(1)) >= 0) & (wrap_angle(q.sum(1)) < 15 * DEG))
+
+
+def Beta24_mean() -> float:
+    return -0.5 + 2 / 6  # beta(2, 4) on [-0.5, 0.5]
+
+
+def test_region_selection_wraps_and_mirrors() -> None:
+    up = D.Beta(2, 10, -0.5, 0.5)
+    regions = Regions(
+        (0, 1),
+        (
+            Region(-math.pi, -math.pi / 2, D.Mirrored(up)),
+            Region(-math.pi / 2, math.pi / 2, up),
+            Region(math.pi / 2, math.pi, D.Mirrored(up)),
+        ),
+    )
+    q = np.radians([[100, 85], [100, 79.999], [-100, -85], [0, 0], [90, 0], [170, 20]])
+    # sums 185 -> -175 (wraps), 179.999, -185 -> 175, 0, 90 (boundary: belongs to [90, 180)), 190 -> -170
+    np.testing.assert_array_equal(regions.select(q), [0, 2, 2, 1, 2, 0])
+    model = ErrorModel(2, {0: regions})
+    means = model.means(q)[:, 0]
+    np.testing.assert_allclose(means, [-up.mean(), -up.mean(), -up.mean(), up.mean(), -up.mean(), -up.mean()])
+    gappy = Regions((0,), (Region(-0.2, 0.2, up),))
+    with pytest.raises(InputError, match="q1 = 45 deg falls in no region"):
+        gappy.select(np.radians([[45.0, 0.0]]))
+    assert gappy.uncovered([(-0.1, 0.1)]) is None
+    assert gappy.uncovered([(-0.1, 0.5)]) == (0.2, 0.5)
+
+
+def test_error_model_sampling_follows_regions() -> None:
+    up = D.Uniform(0.0, 1.0)
+    model = ErrorModel(
+        1, {0: Regions((0,), (Region(-math.pi, 0.0, D.Mirrored(up)), Region(0.0, math.pi, up)))}
+    )
+    q = np.array([[-1.0]] * 1000 + [[1.0]] * 1000)
+    e = model.sample(q, np.random.default_rng(0))
+    assert np.all(e[:1000, 0] <= 0) and np.all(e[1000:, 0] >= 0)
+    assert np.all(e[:, 1:] == 0)
+    np.testing.assert_allclose(model.variances(q)[:, 0], 1 / 12)
+
+
+BASE = """
+[units]
+length = "mm"
+angle = "deg"
+[robot]
+model = "thesis2dof"
+[configuration]
+ranges = [[-90, 90], [-90, 90]]
+[errors]
+d = { dist = "normal", sigma = 0.1 }
+[errors.link.2.theta]
+dist = "regions"
+by = [1, 2]
+[[errors.link.2.theta.region]]
+from = -180
+to = 0
+dist = "uniform"
+lo = -0.5
+hi = 0.5
+[[errors.link.2.theta.region]]
+from = 0
+to = 180
+dist = "beta"
+r = 2
+s = 10
+lo = -0.5
+hi = 0.5
+[output]
+quantiles = [0.01, 0.99]
+"""
+
+# (label, old text, new text, what the message must contain)
+MISTAKES = [
+    (
+        "unknown family",
+        'dist = "normal", sigma = 0.1',
+        'dist = "gauss", sigma = 0.1',
+        "errors.d.dist = 'gauss'",
+    ),
+    ("negative sigma", "sigma = 0.1 }", "sigma = -0.1 }", "errors.d.sigma = -0.1: must be positive"),
+    ("lo >= hi", "lo = -0.5\nhi = 0.5\n[[", "lo = 0.5\nhi = 0.5\n[[", "greater than lo"),
+    ("r <= 0", "r = 2\n", "r = 0\n", "region[2].r = 0: must be positive"),
+    ("regions overlap", "from = 0\nto = 180", "from = -10\nto = 180", "regions overlap"),
+    ("regions leave a gap", "from = 0\nto = 180", "from = 20\nto = 180", "in [0, 20) deg fall in no region"),
+    ("link beyond robot", "[errors.link.2.theta]", "[errors.link.3.theta]", "errors.link.3"),
+    ("wrong q length", "ranges = [[-90, 90], [-90, 90]]", "q = [1, 2, 3]", "configuration.q = [1, 2, 3]"),
+    ("unknown unit", 'length = "mm"', 'length = "inch"', "units.length = 'inch'"),
+    (
+        "misspelled key",
+        "sigma = 0.1 }",
+        "sigam = 0.1 }",
+        "errors.d.sigam = 0.1: unknown key; normal takes sigma, mean",
+    ),
+    ("unknown key", "[output]", "[output]\nenvelop = 0.5", "output.envelop = 0.5: unknown key"),
+    ("unknown parameter", "d = { dist", "dd = { dist", "errors.dd"),
+    ("unknown top-level table", "[output]", "[outputs]\n[output]", "outputs"),
+    ("quantile out of range", "quantiles = [0.01, 0.99]", "quantiles = [0.01, 1.5]", "output.quantiles"),
+    ("unknown component", "[output]", '[output]\ncomponents = ["dW"]', "unknown component 'dW'"),
+    ("negative envelope", "[output]", "[output]\nenvelope = -1", "output.envelope = -1: must be positive"),
+    ("ranges beyond limits", "[[-90, 90], [-90, 90]]", "[[-90, 120], [-90, 90]]", "outside its limits"),
+    ("ranges wrong shape", "[[-90, 90], [-90, 90]]", "[[-90, 90]]", "configuration.ranges"),
+    ("selector joint", "by = [1, 2]", "by = [1, 5]", "errors.link.2.theta.by = [1, 5]"),
+    ("unknown model", 'model = "thesis2dof"', 'model = "thesis9dof"', "robot.model = 'thesis9dof'"),
+    ("no robot", '[robot]\nmodel = "thesis2dof"', "", "robot: is required"),
+    (
+        "number not table",
+        'd = { dist = "normal", sigma = 0.1 }',
+        "d = 0.1",
+        "errors.d = 0.1: must be a distribution table",
+    ),
+    ("mirror not boolean", "sigma = 0.1 }", 'sigma = 0.1, mirror = "yes" }', "errors.d.mirror = 'yes'"),
+    ("nan value", "sigma = 0.1 }", "sigma = nan }", "must be finite"),
+    (
+        "beta sigma too large",
+        'dist = "normal", sigma = 0.1',
+        'dist = "beta", mean = 0, sigma = 0.6, lo = -0.5, hi = 0.5',
+        "too large",
+    ),
+    (
+        "mixture weights",
+        'dist = "normal", sigma = 0.1',
+        'dist = "mixture", weights = [1], of = [{dist = "normal", sigma = 1}, {dist = "normal", sigma = 2}]',
+        "one weight per component",
+    ),
+    (
+        "restriction joints",
+        "[errors]",
+        "[[configuration.restrict]]\njoints = [0]\nfrom = 0\nto = 10\n[errors]",
+        "joints = [0]",
+    ),
+    (
+        "restriction bounds",
+        "[errors]",
+        "[[configuration.restrict]]\njoints = [1]\nfrom = 10\nto = 0\n[errors]",
+        "from < to",
+    ),
+    (
+        "empirical file missing",
+        'dist = "normal", sigma = 0.1',
+        'dist = "empirical", file = "nope.csv", column = "e"',
+        "no such file",
+    ),
+]
+
+
+@pytest.mark.parametrize(("label", "old", "new", "message"), MISTAKES, ids=[m[0] for m in MISTAKES])
+def test_mistakes_are_named(tmp_path: Path, label: str, old: str, new: str, message: str) -> None:
+    assert old in BASE, label
+    path = tmp_path / "study.toml"
+    path.write_text(BASE.replace(old, new, 1))
+    with pytest.raises(InputError) as info:
+        load_study(path)
+    text = str(info.value)
+    assert text.startswith(str(path)), text
+    assert message in text, text
+    result = CliRunner().invoke(main, ["check", str(path)])
+    assert result.exit_code == 2
+    assert result.stderr.strip() == f"robacc: error: {text}"
+
+
+def test_base_study_is_valid(tmp_path: Path) -> None:
+    path = tmp_path / "study.toml"
+    path.write_text(BASE)
+    assert load_study(path).errors.configuration_dependent
+
+
+def test_not_toml_and_binary(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[robot\nmodel = 1")
+    with pytest.raises(InputError, match="not valid TOML"):
+        load_study(bad)
+    bad.write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(InputError, match="not a text"):
+        load_study(bad)
+
+
+def test_empirical_from_csv_relative_to_study(tmp_path: Path) -> None:
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "joint2.csv").write_text("q2,err\n10,0.01\n20,0.03\n30,-0.02\n40,0.00\n")
+    study = tmp_path / "s.toml"
+    study.write_text(
+        textwrap.dedent(
+            """
+            [robot]
+            model = "thesis2dof"
+            [configuration]
+            q = [10, 20]
+            [errors.link.2]
+            theta = { dist = "empirical", file = "data/joint2.csv", column = "err" }
+            """
+        )
+    )
+    e = load_study(study).errors.entries[parameter_index(2, "theta")]
+    assert isinstance(e, D.Empirical)
+    np.testing.assert_allclose(e.samples, np.radians([0.01, 0.03, -0.02, 0.0]))
+    study.write_text(study.read_text().replace('column = "err"', 'column = "error"'))
+    with pytest.raises(InputError, match="has no column 'error'"):
+        load_study(study)
+
+
+def test_named_configuration_and_fixed_q_checks(tmp_path: Path) -> None:
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[robot]\nmodel = "puma560"\n[configuration]\nq = "ready"\n[errors]\na = { dist = "normal", sigma = 1e-4 }\n'
+    )
+    s = load_study(study)
+    np.testing.assert_allclose(s.workspace.q, np.radians([0, 90, -90, 0, 0, 0]))
+    study.write_text(study.read_text().replace('"ready"', '"sleepy"'))
+    with pytest.raises(InputError, match="no configuration of that name"):
+        load_study(study)
+
+
+def test_workspace_sampling_is_uniform_on_restricted_box() -> None:
+    ws = Workspace.box(np.radians([[-90, 90], [-90, 90]]))
+    q = ws.sample(np.random.default_rng(1), 100_000)
+    assert q.min() >= -math.pi / 2 and q.max() <= math.pi / 2
+    # each quarter of the range holds a quarter of the samples (binomial standard error 0.0014)
+    frac = np.mean(q[:, 0] < -math.pi / 4)
+    assert abs(frac - 0.25) < 0.006
