@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from robacc._files import write_atomic
+from robacc._files import interrupts_deferred, write_atomic
 from robacc.exceptions import InputError
 
 __all__ = ["PARTIAL", "Arrays", "ChunkStore", "fingerprint", "run_chunks"]
@@ -103,12 +103,16 @@ class ChunkStore:
         return {int(p.stem.split("-")[1]) for p in self.dir.glob("chunk-*.npz")}
 
     def save(self, i: int, arrays: Arrays) -> None:
-        """Write chunk i atomically (:func:`robacc.report.files.write_atomic`): an ``.npz`` (what
+        """Write chunk i atomically (:func:`robacc._files.write_atomic`): an ``.npz`` (what
         :func:`numpy.load` reads) deflated at level 1, which takes 6 ms for a Monte Carlo chunk where
         ``numpy.savez_compressed``'s level 6 took 30 ms (a seventh of the chunk's sampling) for 10%
         less on disk."""
         buffer = io.BytesIO()
-        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive:
+        # a signal inside zipfile would surface as "Can't close the ZIP file" and hide the interruption
+        with (
+            interrupts_deferred(),
+            zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as archive,
+        ):
             for name, value in arrays.items():
                 with archive.open(f"{name}.npy", "w") as member:
                     np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
