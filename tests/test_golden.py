@@ -5,12 +5,12 @@ change that is meant to change the numbers); a timing key (``seconds``) is left 
 a result.
 
 Text, keys, headers and row counts must be identical, and every number equal to within 1e-11 of the
-largest magnitude in its CSV column or JSON component entry. Not byte for byte: the Gaussian twin's
-mixture over configurations goes through numpy's einsum and BLAS, whose summation order depends on the
-arrays' memory alignment, so the same code in a process with another allocation history (a fresh numba
-cache compiles in-process first) moves the twin's last bits by 6e-16 of its peak. In a process that
-reproduces the golden run's history the outputs are byte-identical (checked when the files were written
-and after each move)."""
+largest magnitude in its CSV column or JSON component entry. Not byte for byte: in a process whose
+numba cache was cold (every CI run), the Gaussian twin's density over a random configuration differs in
+its last bits (6e-16 of its peak, the exact density not at all) from a process that loaded the
+kernels from the cache; the likely cause is allocation-dependent summation order in numpy's einsum and
+BLAS, not yet pinned down. With the history of the run that wrote the files, the outputs are
+byte-identical (checked when they were written and after each move)."""
 
 from __future__ import annotations
 
