@@ -17,6 +17,7 @@ from robacc.exceptions import InputError
 from robacc.io import load_study
 from robacc.io.urdf import load_urdf, robot_to_urdf
 from robacc.kinematics import Chain, Joint, Robot, pose_error, transform_from_xyz_rpy
+from robacc.kinematics._reference import fkine_numpy
 
 
 def _example_robot_data(rel: str) -> Path:
@@ -107,8 +108,8 @@ def test_compiled_chain_kinematics_equal_the_numpy_reference():
     chain = _random_chain(rng)
     q = rng.normal(size=(7, chain.n))
     tables = chain.params + rng.normal(size=(7, chain.n, 6)) * 0.01
-    np.testing.assert_allclose(chain.fkine(q, tables), chain.fkine_numpy(q, tables), atol=1e-14)
-    np.testing.assert_allclose(chain.fkine(q[:3, None, :]), chain.fkine_numpy(q[:3, None, :]), atol=1e-14)
+    np.testing.assert_allclose(chain.fkine(q, tables), fkine_numpy(chain, q, tables), atol=1e-14)
+    np.testing.assert_allclose(chain.fkine(q[:3, None, :]), fkine_numpy(chain, q[:3, None, :]), atol=1e-14)
     assert chain.fkine(q[0]).shape == (4, 4)
     with pytest.raises(InputError, match="q needs shape"):
         chain.fkine(q[:, :2])

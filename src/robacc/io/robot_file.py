@@ -236,7 +236,7 @@ def robot_to_toml(robot: SerialArm, units: Units | None = None, comment: str = "
     for key, mat in (("base", robot.base), ("tool", robot.tool)):
         if not np.allclose(mat, np.eye(4), atol=0):
             xyz = [u.from_si(v, "length") for v in mat[:3, 3]]
-            rpy = [u.from_si(v, "angle") for v in rpy_from_matrix(mat[:3, :3])]
+            rpy = [u.from_si(v, "angle") for v in rpy_from_matrix(mat[:3, :3]).tolist()]
             lines += [
                 "",
                 f"[robot.{key}]",

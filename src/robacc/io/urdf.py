@@ -32,7 +32,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robacc.exceptions import InputError
-from robacc.kinematics import Chain, Joint, JointType, Link, Robot, SerialArm, transform_from_xyz_rpy
+from robacc.kinematics import (
+    Chain,
+    Joint,
+    JointType,
+    Link,
+    Robot,
+    SerialArm,
+    link_transforms,
+    rpy_from_matrix,
+    transform_from_xyz_rpy,
+)
 
 __all__ = ["CONVERSION_TOL", "FORMS", "UrdfChain", "load_urdf", "read_chain", "robot_to_urdf", "to_links"]
 
@@ -190,8 +200,6 @@ def _check_joint(j: Any, origin: FloatArray, path: Path) -> None:
 
 
 def _joints(chain: UrdfChain) -> list[Joint]:
-    from robacc.kinematics import rpy_from_matrix
-
     out = []
     for j, m in zip(chain.joints, chain.placements, strict=True):
         axis = (0.0, 0.0, 1.0) if j.axis is None else tuple(float(v) for v in j.axis)
@@ -206,7 +214,8 @@ def _joints(chain: UrdfChain) -> list[Joint]:
                 limits = (float(j.limit.lower), float(j.limit.upper))
         x, y, z = (float(v) for v in m[:3, 3])
         kind: JointType = "prismatic" if j.type == "prismatic" else "revolute"
-        out.append(Joint(kind, (x, y, z), rpy_from_matrix(m[:3, :3]), axis, limits, j.name))  # type: ignore[arg-type]
+        roll, pitch, yaw = rpy_from_matrix(m[:3, :3]).tolist()
+        out.append(Joint(kind, (x, y, z), (roll, pitch, yaw), axis, limits, j.name))  # type: ignore[arg-type]
     return out
 
 
@@ -224,9 +233,10 @@ def to_links(chain: Chain) -> Robot:
     n = chain.n
     # each joint's axis line at q = 0 (the motions are identities there), in the base link's frame
     frame = np.array(chain.base)
+    placements = transform_from_xyz_rpy(chain.params[:, :3], chain.params[:, 3:])
     axes = []
-    for j in chain.links:
-        frame = frame @ transform_from_xyz_rpy(j.xyz, j.rpy)
+    for j, placement in zip(chain.links, placements, strict=True):
+        frame = frame @ placement
         axes.append((frame[:3, 3].copy(), _unit(frame[:3, :3] @ np.asarray(j.axis))))
     tip = chain.fkine(np.zeros(n))
     # link k (1-based) maps frame k-1 to frame k; frame N is put at the tip (see _last_frame)
@@ -372,7 +382,6 @@ def robot_to_urdf(robot: Robot) -> str:
     fixed part of link k, Rot(z, theta_k) Trans(z, d_k) Trans(x, a_k) Rot(x, alpha_k) Rot(y, beta_k),
     becomes the placement of joint k + 1 (the base transform that of joint 1, the tool a fixed joint).
     No inertia or geometry: this is for kinematics only."""
-    from robacc.kinematics import link_transforms, rpy_from_matrix
 
     def origin(m: FloatArray) -> str:
         xyz = " ".join(repr(float(v)) for v in m[:3, 3])

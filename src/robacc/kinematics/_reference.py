@@ -1,13 +1,15 @@
 """Plain numpy forward kinematics and error Jacobian: the reference the compiled kernels are tested
-against, and the baseline the benchmarks measure them against."""
+against, and the baseline the benchmarks measure them against. The geometry they use is
+:mod:`robacc.kinematics.geometry`'s."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robacc.kinematics.geometry import link_transforms
-from robacc.kinematics.robot import FloatArray, Robot
+from robacc.kinematics.chain import Chain
+from robacc.kinematics.geometry import _link_entries, link_transforms
+from robacc.kinematics.robot import FloatArray, Robot, SerialArm
 
 __all__ = ["error_jacobian_numpy", "fkine_numpy"]
 
@@ -32,12 +34,19 @@ def _frames_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -
     return np.stack(frames, axis=-3)
 
 
-def fkine_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
-    """:meth:`Robot.fkine` in plain batched numpy (reference and benchmark baseline).
+def fkine_numpy(robot: SerialArm, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
+    """:meth:`Robot.fkine` (or :meth:`Chain.fkine`) in plain batched numpy (reference and benchmark
+    baseline), shape (..., 4, 4).
 
-    The chain is multiplied out entry by entry on whole-batch arrays (a 3x4 affine matrix as twelve
-    arrays), which is the fastest plain-numpy form: no small-matrix matmul per sample.
+    A :class:`Robot`'s chain is multiplied out entry by entry on whole-batch arrays (a 3x4 affine
+    matrix as twelve arrays, eq A.3's entries), which is the fastest plain-numpy form: no small-matrix
+    matmul per sample. A :class:`Chain` is walked as its error Jacobian walks it.
     """
+    if isinstance(robot, Chain):
+        batch, *_, tip = robot._walk(q, params)
+        return tip.reshape((*batch, 4, 4))
+    if not isinstance(robot, Robot):
+        raise TypeError(f"no numpy reference for {type(robot).__name__}")
     jp = _joint_params(robot, q, params)
     batch = jp.shape[:-2]
     jp = jp.reshape(-1, robot.n, 5)
@@ -47,21 +56,7 @@ def fkine_numpy(robot: Robot, q: ArrayLike, params: ArrayLike | None = None) -> 
     for j in range(robot.n):
         ct, ca, cb = cos[:, j].T
         st, sa, sb = sin[:, j].T
-        a, d = jp[:, j, 2], jp[:, j, 1]
-        m = [
-            ct * cb - st * sa * sb,
-            -st * ca,
-            ct * sb + st * sa * cb,
-            a * ct,
-            st * cb + ct * sa * sb,
-            ct * ca,
-            st * sb - ct * sa * cb,
-            a * st,
-            -ca * sb,
-            sa,
-            ca * cb,
-            d,
-        ]
+        m = _link_entries(ct, st, jp[:, j, 1], jp[:, j, 2], ca, sa, cb, sb)
         t = [
             t[4 * r] * m[c]
             + t[4 * r + 1] * m[4 + c]

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robacc.exceptions import InputError
 from robacc.kinematics import _kernels
+from robacc.kinematics.geometry import transform_from_xyz_rpy
 from robacc.kinematics.robot import JointType, SerialArm, arm_fields
 
 __all__ = ["PLACEMENT", "Chain", "Joint"]
@@ -83,25 +84,6 @@ class Joint:
     def params(self) -> tuple[float, ...]:
         """(x, y, z, roll, pitch, yaw)."""
         return (*self.xyz, *self.rpy)
-
-
-def _placements(params: FloatArray) -> FloatArray:
-    """Trans(xyz) Rz(yaw) Ry(pitch) Rx(roll) for rows (..., 6) -> (..., 4, 4), as in URDF."""
-    x, y, z, r, p, w = np.moveaxis(params, -1, 0)
-    cr, sr, cp, sp, cw, sw = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(w), np.sin(w)
-    out = np.zeros((*params.shape[:-1], 4, 4))
-    out[..., 0, 0] = cw * cp
-    out[..., 0, 1] = cw * sp * sr - sw * cr
-    out[..., 0, 2] = cw * sp * cr + sw * sr
-    out[..., 1, 0] = sw * cp
-    out[..., 1, 1] = sw * sp * sr + cw * cr
-    out[..., 1, 2] = sw * sp * cr - cw * sr
-    out[..., 2, 0] = -sp
-    out[..., 2, 1] = cp * sr
-    out[..., 2, 2] = cp * cr
-    out[..., 0, 3], out[..., 1, 3], out[..., 2, 3] = x, y, z
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def _motion(q: FloatArray, axis: tuple[float, ...], revolute: bool) -> FloatArray:
@@ -193,7 +175,7 @@ class Chain(SerialArm):
         size = math.prod(batch)
         qf = np.broadcast_to(qf, (size, self.n))
         table = np.broadcast_to(table, (size, self.n, 6))
-        placed = _placements(table)
+        placed = transform_from_xyz_rpy(table[..., :3], table[..., 3:])
         frame = np.broadcast_to(self.base, (qf.shape[0], 4, 4))
         parents = []
         for i, joint in enumerate(self.links):
@@ -204,7 +186,7 @@ class Chain(SerialArm):
     def fkine(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
         """Pose of the tool frame, shape (..., 4, 4), for q (..., n) and optionally placement tables
         (..., n, 6) instead of the nominal one (compiled: :func:`robacc.kinematics._kernels.chain_fkine_kernel`;
-        :func:`fkine_numpy` is the reference it is tested against)."""
+        :func:`robacc.kinematics._reference.fkine_numpy` is the reference it is tested against)."""
         batch, qf, table = self._batch(q, params)
         out = np.empty((math.prod(batch), 4, 4))
         axis = np.array([j.axis for j in self.links], dtype=np.float64)
@@ -218,11 +200,6 @@ class Chain(SerialArm):
             out,
         )
         return out.reshape((*batch, 4, 4))
-
-    def fkine_numpy(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
-        """:meth:`fkine` in plain batched numpy (the reference)."""
-        batch, *_, tip = self._walk(q, params)
-        return tip.reshape((*batch, 4, 4))
 
     def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
         """The first-order pose error per placement parameter, shape (..., 6, 6n); rows

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from robacc.kinematics.geometry import rotation_vectors
 from robacc.kinematics.robot import FloatArray, SerialArm
 
 __all__ = ["PoseError", "pose_error"]
@@ -20,7 +21,8 @@ class PoseError:
     ----------
     linear, nonlinear : array, shape (6,)
         [dX, dY, dZ, deltaX, deltaY, deltaZ], m and rad. ``linear`` is J_e e; ``nonlinear`` is the
-        position difference of the exact poses and the rotation vector of R_actual R_nominal^T.
+        position difference of the exact poses and the rotation vector of R_actual R_nominal^T
+        (:func:`robacc.kinematics.rotation_vectors`, as in Monte Carlo).
     """
 
     linear: FloatArray
@@ -45,13 +47,11 @@ def pose_error(robot: SerialArm, q: ArrayLike, errors: ArrayLike) -> PoseError:
     >>> bool(np.allclose(e.linear, e.nonlinear, atol=1e-12))
     True
     """
-    from scipy.spatial.transform import Rotation
-
     e = np.asarray(errors, dtype=np.float64).reshape(robot.params.shape)
     qa = np.asarray(q, dtype=np.float64)
     linear = robot.error_jacobian(qa) @ e.reshape(-1)
     t0 = robot.fkine(qa)
     t1 = robot.fkine(qa, robot.params + e)
-    rotvec = Rotation.from_matrix(t1[:3, :3] @ t0[:3, :3].T).as_rotvec()
+    rotvec = rotation_vectors(t1[:3, :3] @ t0[:3, :3].T)
     nonlinear = np.concatenate([t1[:3, 3] - t0[:3, 3], rotvec])
     return PoseError(linear=linear, nonlinear=nonlinear)
