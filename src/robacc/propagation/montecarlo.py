@@ -246,7 +246,17 @@ class Accumulator:
             "outside_histogram": int(self.counts[0] + self.counts[-1]),
         }
         return ComponentResult(
-            name, x, pdf, mean, sd, skew, kurt, edges_fine, cdf_fine, {"standard_error": se}
+            name,
+            x,
+            pdf,
+            mean,
+            sd,
+            skew,
+            kurt,
+            edges_fine,
+            cdf_fine,
+            {"standard_error": se},
+            support=(self.vmin, self.vmax),
         )
 
 

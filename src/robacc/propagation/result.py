@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import PchipInterpolator
 
+from robacc.exceptions import InputError
 from robacc.units import Units
 
 FloatArray = NDArray[np.float64]
@@ -42,6 +43,9 @@ class ComponentResult:
         interpolate.
     error : dict
         The method's own error estimates (see the method's documentation), absolute, SI units.
+    support : (float, float), optional
+        Where the values are known to lie beyond what ``edges`` show: for Monte Carlo, the smallest and
+        largest sample; quantiles are kept inside it.
     """
 
     name: str
@@ -54,15 +58,21 @@ class ComponentResult:
     edges: FloatArray
     cdf_edges: FloatArray
     error: dict[str, Any] = field(default_factory=dict)
+    support: tuple[float, float] | None = None
 
     @property
     def dx(self) -> float:
         return float(self.x[1] - self.x[0]) if self.x.size > 1 else 0.0
 
     @cached_property
+    def _lattice(self) -> FloatArray:
+        """The cdf at every edge, clipped to [0, 1] and made non-decreasing."""
+        return np.maximum.accumulate(np.clip(self.cdf_edges, 0.0, 1.0))
+
+    @cached_property
     def _monotone(self) -> tuple[FloatArray, FloatArray]:
         """Edges and cdf values with flat stretches (no mass) reduced to their first edge."""
-        c = np.maximum.accumulate(np.clip(self.cdf_edges, 0.0, 1.0))
+        c = self._lattice
         keep = np.concatenate([[True], np.diff(c) > 0])
         return self.edges[keep], c[keep]
 
@@ -86,12 +96,24 @@ class ComponentResult:
         return np.where(xa < e[0], 0.0, np.where(xa > e[-1], 1.0, out))
 
     def ppf(self, p: ArrayLike) -> FloatArray:
-        """Quantiles: the inverse of :meth:`cdf` (PCHIP through the edges, exact there)."""
+        """Quantiles Q(p) = inf{x : F(x) >= p}, p in [0, 1]: PCHIP through the edges (exact there),
+        kept inside the lattice cell (e_{k-1}, e_k] where the cdf first reaches p.
+
+        The cell matters where the law has gaps, atoms or several modes: across a flat stretch of the
+        cdf (no mass between two modes) the smooth inverse would join the stretch's first edge to the
+        end of the next rise and put quantiles where there is no probability, even outside the
+        support; the generalized inverse lies in the first cell that holds mass beyond p."""
         pa = np.asarray(p, dtype=float)
+        if np.any(~np.isfinite(pa)) or np.any((pa < 0.0) | (pa > 1.0)):
+            raise InputError("quantile levels must lie in [0, 1]", key="p", value=pa.tolist(), has_value=True)
         e, c = self._monotone
         if e.size < 2:
             return np.full(pa.shape, e[0])
-        return np.asarray(self._ppf_interp(np.clip(pa, c[0], c[-1])))
+        smooth = np.asarray(self._ppf_interp(np.clip(pa, c[0], c[-1])))
+        lattice = self._lattice
+        k = np.clip(np.searchsorted(lattice, pa, side="left"), 1, lattice.size - 1)
+        q = np.clip(smooth, self.edges[k - 1], self.edges[k])
+        return q if self.support is None else np.clip(q, *self.support)
 
     def quantiles(self, ps: ArrayLike) -> dict[float, float]:
         ps = np.atleast_1d(np.asarray(ps, dtype=float))
@@ -177,7 +199,7 @@ class Result:
                 out["envelope"]["standard_error"] = self.envelope.standard_error
         return out
 
-    def comparison(self) -> dict[str, dict[str, float]]:
+    def comparison(self) -> dict[str, dict[str, float | None]]:
         """Against the Gaussian twin: KS distance and the ratio of tail quantiles (exact / Gaussian)."""
         if self.twin is None:
             return {}
@@ -187,10 +209,13 @@ class Result:
             g = self.twin.components[name]
             grid = np.union1d(c.edges, g.edges)
             ks = float(np.max(np.abs(c.cdf(grid) - g.cdf(grid))))
-            ratio = {}
+            ratio: dict[str, float | None] = {}
             for p in (lo, hi):
                 qe, qg = float(c.ppf(p)), float(g.ppf(p))
-                ratio[_level(p)] = (qe - c.mean) / (qg - g.mean) if qg != g.mean else math.nan
+                if qg != g.mean:
+                    ratio[_level(p)] = (qe - c.mean) / (qg - g.mean)
+                else:  # a point mass: the two agree if the exact answer is one too; else no ratio
+                    ratio[_level(p)] = 1.0 if qe == c.mean else None
             out[name] = {"ks": ks, **{f"tail_ratio_{k}": v for k, v in ratio.items()}}
         return out
 
