@@ -1,9 +1,11 @@
-"""One contract test over every distribution family (mirrored ones too), plus fitting.
+"""One contract test over every distribution family, driven by the shared table of cases
+(tests/distributions/cases.py: every family, mirrored and affine ones too), plus fitting.
 
-Each family must: integrate to one; have a monotone cdf equal to the integral of its pdf; have ppf
-invert cdf; produce samples whose mean and variance match mean() and var() within their standard errors
-(fixed seed); and have a cf equal to the Fourier transform of its pdf, computed here by adaptive
-quadrature (QAWO for the oscillatory factor, algebraic end-point weights for singular betas).
+Each continuous case must: integrate to one; have a monotone cdf equal to the integral of its pdf;
+have ppf invert cdf; produce samples whose mean and variance match mean() and var() within their
+standard errors (fixed seed); and have a cf equal to the Fourier transform of its pdf, computed here
+by adaptive quadrature (QAWO for the oscillatory factor, algebraic end-point weights for singular
+betas).
 """
 
 from __future__ import annotations
@@ -16,11 +18,11 @@ import pytest
 from scipy import integrate, special
 
 from robacc.distributions import (
+    Affine,
     Beta,
     Distribution,
     Empirical,
     Fixed,
-    Mirrored,
     Mixture,
     Normal,
     Tabulated,
@@ -29,29 +31,7 @@ from robacc.distributions import (
     fit_beta,
 )
 from robacc.exceptions import InputError
-
-_RNG = np.random.default_rng(7)
-FAMILIES: dict[str, Distribution] = {
-    "normal": Normal(sigma=0.1, mean=0.02),
-    "uniform": Uniform(-0.5, 0.25),
-    "beta(2,10)": Beta(2, 10, -0.5, 0.5),
-    "beta(2,4)": Beta(2, 4, -0.5, 0.5),
-    "beta(0.6,0.8) singular": Beta(0.6, 0.8, -1.0, 2.0),
-    "beta from moments": Beta.from_moments(0.1, 0.15, -0.5, 0.5),
-    "triangular": Triangular(-1.0, 0.3, 2.0),
-    "triangular right-angled": Triangular(0.0, 0.0, 1.0),
-    "empirical": Empirical(_RNG.gamma(3.0, 0.1, size=400)),
-    "tabulated": Tabulated([0.0, 0.5, 1.0, 2.0], [0.0, 2.0, 1.0, 0.0]),
-    "tabulated with jumps": Tabulated([-1.0, 0.0, 1.0], [0.5, 1.0, 0.2]),
-    "mixture": Mixture([0.3, 0.7], [Normal(0.05, -0.1), Beta(2, 4, -0.5, 0.5)]),
-}
-FAMILIES.update(
-    {
-        f"mirrored {k}": Mirrored(v)
-        for k, v in list(FAMILIES.items())
-        if k in ("beta(2,10)", "triangular", "mixture", "empirical", "tabulated")
-    }
-)
+from tests.distributions.cases import CONTINUOUS
 
 
 def _range(d: Distribution) -> tuple[float, float]:
@@ -62,8 +42,8 @@ def _range(d: Distribution) -> tuple[float, float]:
 
 def _breaks(d: Distribution) -> list[float]:
     """Points where the pdf has a kink or a jump, for the quadrature."""
-    if isinstance(d, Mirrored):
-        return sorted(-x for x in _breaks(d.base))
+    if isinstance(d, Affine):
+        return sorted(d.shift + d.scale * x for x in _breaks(d.base))
     if isinstance(d, Triangular):
         return [d.mode]
     if isinstance(d, Tabulated):
@@ -71,6 +51,18 @@ def _breaks(d: Distribution) -> list[float]:
     if isinstance(d, Mixture):
         return sorted(x for c in d.components for x in [*_breaks(c), *c.support()] if math.isfinite(x))
     return []
+
+
+def _singular_beta(d: Distribution) -> tuple[Beta, float, float] | None:
+    """(beta, scale, shift) when d is shift + scale B for a beta B with an infinite density at an end
+    point (where plain quadrature of the pdf does not apply), else None."""
+    scale, shift = 1.0, 0.0
+    while isinstance(d, Affine):
+        scale, shift = scale * d.scale, shift + scale * d.shift
+        d = d.base
+    if isinstance(d, Beta) and (d.r < 1 or d.s < 1):
+        return d, scale, shift
+    return None
 
 
 def _integral(d: Distribution, f, weight=None, wvar=None) -> float:  # type: ignore[no-untyped-def]
@@ -84,32 +76,35 @@ def _integral(d: Distribution, f, weight=None, wvar=None) -> float:  # type: ign
 
 
 def fourier_of_pdf(d: Distribution, w: float) -> complex:
-    base = d.base if isinstance(d, Mirrored) else d
-    sign = -1.0 if isinstance(d, Mirrored) else 1.0
-    if isinstance(base, Beta) and (base.r < 1 or base.s < 1):
-        # integrable end-point singularities: factor out (x - lo)^(r-1) (hi - x)^(s-1)
+    singular = _singular_beta(d)
+    if singular is not None:
+        # integrable end-point singularities: factor out (x - lo)^(r-1) (hi - x)^(s-1) of the beta
+        # B, and E exp(i w (shift + scale B)) = exp(i w shift) E exp(i (scale w) B)
+        base, scale, shift = singular
         width = base.hi - base.lo
         norm = special.beta(base.r, base.s) * width ** (base.r + base.s - 1)
-        re = integrate.quad(
-            lambda x: np.cos(sign * w * x), base.lo, base.hi, weight="alg", wvar=(base.r - 1, base.s - 1)
-        )[0]
-        im = integrate.quad(
-            lambda x: np.sin(sign * w * x), base.lo, base.hi, weight="alg", wvar=(base.r - 1, base.s - 1)
-        )[0]
-        return complex(re, im) / norm
+        ws = scale * w
+        wvar = (base.r - 1, base.s - 1)
+        re = integrate.quad(lambda x: np.cos(ws * x), base.lo, base.hi, weight="alg", wvar=wvar)[0]
+        im = integrate.quad(lambda x: np.sin(ws * x), base.lo, base.hi, weight="alg", wvar=wvar)[0]
+        return complex(re, im) / norm * complex(math.cos(w * shift), math.sin(w * shift))
     re = _integral(d, d.pdf, "cos", w)
     im = _integral(d, d.pdf, "sin", w)
     return complex(re, im)
 
 
-@pytest.fixture(params=sorted(FAMILIES), ids=sorted(FAMILIES))
+@pytest.fixture(params=sorted(CONTINUOUS), ids=sorted(CONTINUOUS))
 def dist(request: pytest.FixtureRequest) -> Distribution:
-    return FAMILIES[request.param]
+    return CONTINUOUS[request.param]
 
 
 def test_pdf_integrates_to_one(dist: Distribution) -> None:
-    if isinstance(dist, Beta) and dist.r < 1:
+    if _singular_beta(dist) is not None:
         assert abs(fourier_of_pdf(dist, 0.0) - 1) < 1e-9
+        # and the density is the beta's, moved and scaled: f(x) = f_B((x - shift) / scale) / |scale|
+        base, scale, shift = _singular_beta(dist)  # type: ignore[misc]
+        x = np.linspace(*_range(dist), 101)[1:-1]
+        np.testing.assert_allclose(dist.pdf(x), base.pdf((x - shift) / scale) / abs(scale), rtol=1e-13)
         return
     assert _integral(dist, dist.pdf) == pytest.approx(1.0, abs=1e-8)
 
@@ -120,9 +115,12 @@ def test_cdf_monotone_and_integral_of_pdf(dist: Distribution) -> None:
     c = dist.cdf(x)
     assert np.all(np.diff(c) >= -1e-15)
     assert c[0] == pytest.approx(0.0, abs=1e-9) and c[-1] == pytest.approx(1.0, abs=1e-9)
+    singular = _singular_beta(dist)
     for xi in x[::250][1:]:
-        if isinstance(dist, Beta) and dist.r < 1:
-            ref = special.betainc(dist.r, dist.s, (xi - dist.lo) / (dist.hi - dist.lo))
+        if singular is not None:
+            base, scale, shift = singular
+            below = special.betainc(base.r, base.s, ((xi - shift) / scale - base.lo) / (base.hi - base.lo))
+            ref = below if scale > 0 else 1.0 - below
         else:
             ref = integrate.quad(
                 dist.pdf, lo, xi, limit=400, points=[p for p in _breaks(dist) if lo < p < xi] or None
@@ -210,7 +208,7 @@ def test_compiled_normal_fill_is_numpys_stream_and_leaves_the_generator_where_nu
 def test_cumulants_match_the_density(dist: Distribution) -> None:
     k1, k2, k3, k4 = dist.cumulants()
     assert k1 == pytest.approx(dist.mean(), abs=1e-12) and k2 == pytest.approx(dist.var(), rel=1e-9)
-    if isinstance(dist, Beta) and dist.r < 1:
+    if _singular_beta(dist) is not None:
         return  # singular end points: the quadrature below does not apply; scipy's closed form is used
     m = dist.mean()
     m3 = _integral(dist, lambda x: (x - m) ** 3 * dist.pdf(x))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import textwrap
 from pathlib import Path
 
@@ -159,7 +160,14 @@ MISTAKES = [
         "unknown family",
         'dist = "normal", sigma = 0.1',
         'dist = "gauss", sigma = 0.1',
-        "errors.d.dist = 'gauss'",
+        "errors.d.dist = 'gauss': must be one of 'beta', 'empirical', 'fixed', 'mixture', 'normal', "
+        "'regions', 'tabulated', 'triangular', 'uniform'",
+    ),
+    (
+        "wrapper is no family",
+        'dist = "normal", sigma = 0.1',
+        'dist = "mirrored", base = 1',
+        "errors.d.dist = 'mirrored': must be one of",
     ),
     ("negative sigma", "sigma = 0.1 }", "sigma = -0.1 }", "errors.d.sigma = -0.1: must be positive"),
     ("lo >= hi", "lo = -0.5\nhi = 0.5\n[[", "lo = 0.5\nhi = 0.5\n[[", "greater than lo"),
@@ -217,6 +225,123 @@ MISTAKES = [
         "[errors]",
         "[[configuration.restrict]]\njoints = [1]\nfrom = 10\nto = 0\n[errors]",
         "from < to",
+    ),
+    (
+        "normal sigma missing",
+        'dist = "normal", sigma = 0.1',
+        'dist = "normal", mean = 0.1',
+        "errors.d.sigma: is required",
+    ),
+    (
+        "normal mean not a number",
+        "sigma = 0.1 }",
+        'sigma = 0.1, mean = "x" }',
+        "errors.d.mean = 'x': must be a number",
+    ),
+    (
+        "beta without a parameterization",
+        'dist = "normal", sigma = 0.1',
+        'dist = "beta", lo = -0.5, hi = 0.5',
+        "errors.d.dist = 'beta': a beta needs r, s, lo, hi or mean, sigma, lo, hi",
+    ),
+    (
+        "beta given both ways",
+        'dist = "normal", sigma = 0.1',
+        'dist = "beta", r = 2, s = 3, mean = 0, lo = -0.5, hi = 0.5',
+        "errors.d.mean = 0: unknown key",
+    ),
+    (
+        "beta without a bound",
+        'dist = "normal", sigma = 0.1',
+        'dist = "beta", r = 2, s = 3, lo = -0.5',
+        "errors.d.hi: is required",
+    ),
+    (
+        "beta mean outside",
+        'dist = "normal", sigma = 0.1',
+        'dist = "beta", mean = 0.7, sigma = 0.1, lo = -0.5, hi = 0.5',
+        "errors.d.mean = 0.7: must lie strictly inside [lo, hi] = [-0.0005, 0.0005]",
+    ),
+    (
+        "triangular mode outside",
+        'dist = "normal", sigma = 0.1',
+        'dist = "triangular", lo = -1, mode = 2, hi = 1',
+        "errors.d.mode = 2: must lie in [lo, hi] = [-0.001, 0.001]",
+    ),
+    (
+        "empirical neither way",
+        'dist = "normal", sigma = 0.1',
+        'dist = "empirical", bandwidth = 0.1',
+        "errors.d.dist = 'empirical': an empirical distribution needs samples = [...] or file + column",
+    ),
+    (
+        "empirical both ways",
+        'dist = "normal", sigma = 0.1',
+        'dist = "empirical", samples = [1, 2], file = "e.csv", column = "e"',
+        "an empirical distribution needs samples = [...] or file + column",
+    ),
+    (
+        "empirical bandwidth",
+        'dist = "normal", sigma = 0.1',
+        'dist = "empirical", samples = [1, 2, 4], bandwidth = -1',
+        "errors.d.bandwidth = -1: must be positive",
+    ),
+    (
+        "empirical too few",
+        'dist = "normal", sigma = 0.1',
+        'dist = "empirical", samples = [1]',
+        "errors.d.samples = [1]: needs at least 2 measurements",
+    ),
+    (
+        # before the declaration, a tabulated table without x said "x: is required", and one with
+        # both x and a file "x: unknown key"; now it says what it needs, as empirical does
+        "tabulated neither way",
+        'dist = "normal", sigma = 0.1',
+        'dist = "tabulated"',
+        "errors.d.dist = 'tabulated': a tabulated distribution needs x = [...], density = [...] or "
+        "file + x_column + density_column",
+    ),
+    (
+        "tabulated both ways",
+        'dist = "normal", sigma = 0.1',
+        'dist = "tabulated", x = [0, 1], density = [1, 1], file = "t.csv"',
+        "a tabulated distribution needs x = [...], density = [...] or file + x_column + density_column",
+    ),
+    (
+        "tabulated density missing",
+        'dist = "normal", sigma = 0.1',
+        'dist = "tabulated", x = [0, 1]',
+        "errors.d.density: is required",
+    ),
+    (
+        "tabulated not increasing",
+        'dist = "normal", sigma = 0.1',
+        'dist = "tabulated", x = [0, 0, 1], density = [1, 1, 1]',
+        "errors.d.x = [0, 0, 1]: must be finite and strictly increasing",
+    ),
+    (
+        "mixture component located",
+        'dist = "normal", sigma = 0.1',
+        'dist = "mixture", weights = [1, 1], of = [{dist = "normal", sigma = 1}, {dist = "normal", sigma = -2}]',
+        "errors.d.of[2].sigma = -2: must be positive (use a fixed value for no spread)",
+    ),
+    (
+        "mixture weight not a number",
+        'dist = "normal", sigma = 0.1',
+        'dist = "mixture", weights = [1, "a"], of = [{dist = "normal", sigma = 1}, {dist = "normal", sigma = 2}]',
+        "errors.d.weights[1] = 'a': must be a number",
+    ),
+    (
+        "mixture negative weight",
+        'dist = "normal", sigma = 0.1',
+        'dist = "mixture", weights = [1, -1], of = [{dist = "normal", sigma = 1}, {dist = "normal", sigma = 2}]',
+        "errors.d.weights = [1, -1]: must be non-negative with a positive sum",
+    ),
+    (
+        "regions mirrored",
+        "by = [1, 2]",
+        "by = [1, 2]\nmirror = true",
+        "errors.link.2.theta.mirror = True: mirror goes on each region's distribution, not on the regions",
     ),
     (
         "empirical file missing",
@@ -301,3 +426,89 @@ def test_workspace_sampling_is_uniform_on_restricted_box() -> None:
     # each quarter of the range holds a quarter of the samples (binomial standard error 0.0014)
     frac = np.mean(q[:, 0] < -math.pi / 4)
     assert abs(frac - 0.25) < 0.006
+
+
+# --- families, by their declarations -------------------------------------------------------------
+UNITS_STUDY = """
+[units]
+length = "mm"
+angle = "deg"
+[robot]
+model = "thesis2dof"
+[configuration]
+q = [10, 20]
+[errors.link.1]
+d = { dist = "normal", sigma = 0.1, mean = 0.02 }
+a = { dist = "uniform", lo = -0.5, hi = 0.25 }
+theta = { dist = "beta", r = 2, s = 10, lo = -0.5, hi = 0.5 }
+alpha = { dist = "beta", mean = 0.01, sigma = 0.005, lo = -0.02, hi = 0.02, mirror = true }
+beta = { dist = "triangular", lo = -0.1, mode = 0.03, hi = 0.2 }
+[errors.link.2]
+d = { dist = "fixed", value = 0.2 }
+a = { dist = "empirical", samples = [0.1, 0.4, 0.35, 0.2], bandwidth = 0.05 }
+theta = { dist = "tabulated", x = [0, 0.5, 2], density = [0, 1, 0] }
+alpha = { dist = "mixture", weights = [3, 1], of = [{ dist = "normal", sigma = 0.01 }, { dist = "fixed", value = 0.02 }] }
+"""
+
+
+def test_every_family_reads_in_si_units_by_its_declaration(tmp_path: Path) -> None:
+    # each number scales as its parameter's kind says: a value by the study's unit of the error
+    # (mm or deg), a density by its inverse, beta's r and s and mixture weights not at all
+    path = tmp_path / "s.toml"
+    path.write_text(UNITS_STUDY)
+    e = load_study(path).errors.entries
+    mm, deg = 1e-3, math.pi / 180.0
+
+    def at(link: int, name: str) -> D.Distribution:
+        return e[parameter_index(link, name)]
+
+    expected = {
+        (1, "d"): D.Normal(0.1 * mm, mean=0.02 * mm),
+        (1, "a"): D.Uniform(-0.5 * mm, 0.25 * mm),
+        (1, "theta"): D.Beta(2.0, 10.0, -0.5 * deg, 0.5 * deg),
+        (1, "alpha"): D.Mirrored(D.Beta.from_moments(0.01 * deg, 0.005 * deg, -0.02 * deg, 0.02 * deg)),
+        (1, "beta"): D.Triangular(-0.1 * deg, 0.03 * deg, 0.2 * deg),
+        (2, "d"): D.Fixed(0.2 * mm),
+        (2, "alpha"): D.Mixture([3.0, 1.0], [D.Normal(0.01 * deg), D.Fixed(0.02 * deg)]),
+    }
+    for (link, name), dist in expected.items():
+        assert repr(at(link, name)) == repr(dist), (link, name)
+    emp = at(2, "a")
+    assert isinstance(emp, D.Empirical) and emp.bandwidth == 0.05 * mm
+    np.testing.assert_array_equal(emp.samples, np.array([0.1, 0.4, 0.35, 0.2]) * mm)
+    tab = at(2, "theta")
+    assert isinstance(tab, D.Tabulated)
+    np.testing.assert_array_equal(tab.x, np.array([0.0, 0.5, 2.0]) * deg)
+    ref = D.Tabulated(np.array([0.0, 0.5, 2.0]) * deg, np.array([0.0, 1.0, 0.0]) / deg)
+    np.testing.assert_array_equal(tab.density, ref.density)
+    assert tab.pdf(0.5 * deg) == pytest.approx(1 / deg)  # the density integrates to one in radians
+
+
+def test_tabulated_from_csv_names_the_column_key(tmp_path: Path) -> None:
+    (tmp_path / "h.csv").write_text("err,f\n-1,0\n0,1\n1,0\n")
+    study = tmp_path / "s.toml"
+    base = '[robot]\nmodel = "thesis1dof"\n[configuration]\nq = [0]\n[errors]\na = { dist = "tabulated", '
+    study.write_text(base + 'file = "h.csv", x_column = "err", density_column = "f" }\n')
+    tab = load_study(study).errors.entries[parameter_index(1, "a")]
+    assert isinstance(tab, D.Tabulated) and tab.support() == (-1.0, 1.0)
+    study.write_text(base + 'file = "h.csv", x_column = "err", density_column = "g" }\n')
+    with pytest.raises(InputError) as info:
+        load_study(study)
+    # the key that names the missing column (it used to say x_column for either)
+    assert "errors.a.density_column = 'g': " in str(info.value) and "has no column 'g'" in str(info.value)
+
+
+def test_the_family_table_in_the_docs_is_the_declarations() -> None:
+    from robacc.io.study_file import FAMILY_KEYS
+
+    text = (Path(__file__).parents[2] / "docs" / "study-format.md").read_text()
+    section = text[text.index("### Distributions") : text.index("### Errors that depend")]
+    documented: dict[str, set[str]] = {}
+    for row in section.splitlines():
+        cells = [c.strip() for c in row.strip().strip("|").split("|")]
+        if len(cells) != 3 or not cells[0].startswith("`"):
+            continue
+        name = cells[0].split("`")[1]
+        words = {re.findall(r"[a-z_]+", token)[0] for token in cells[1].split("`")[1::2]}
+        documented.setdefault(name, set()).update(words)
+    assert documented == {name: set(keys) for name, keys in FAMILY_KEYS.items()}

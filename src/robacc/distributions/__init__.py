@@ -3,8 +3,11 @@
 Every family offers the same vectorized methods: ``pdf``, ``cdf``, ``ppf``, ``sample(rng, size)``,
 ``mean``, ``var``, ``std``, ``support`` and the characteristic function ``cf(w) = E[exp(i w X)]``,
 which is what exact propagation multiplies. The base class :class:`Distribution` owns the public
-methods; a family implements a few hooks. All values are in the API's units (m or rad); a study file's
-units are applied by its reader. Knows no robots.
+methods; a family declares its parameters once (name, domain, unit kind: :mod:`.declaration`), which
+gives its validation, ``repr`` and study-file keys, and implements a few hooks. :data:`REGISTRY`
+finds a family by its name. :class:`Affine` moves and scales any distribution; :class:`Mirrored` is
+its mirror image. Values are immutable and in the API's units (m or rad); a study file's units are
+applied by its reader. Knows no robots.
 
 Examples
 --------
@@ -15,10 +18,12 @@ Examples
 True
 >>> Mirrored(b).mean() == -b.mean()
 True
+>>> REGISTRY["beta"] is Beta
+True
 """
 
-from robacc.distributions.affine import Mirrored
-from robacc.distributions.base import Distribution
+from robacc.distributions.affine import Affine, Mirrored
+from robacc.distributions.base import REGISTRY, Distribution
 from robacc.distributions.beta import Beta
 from robacc.distributions.fitting import fit_beta
 from robacc.distributions.measured import Empirical, Tabulated
@@ -27,6 +32,8 @@ from robacc.distributions.moments import cumulants_from_raw, raw_moments
 from robacc.distributions.standard import Fixed, Normal, Triangular, Uniform
 
 __all__ = [
+    "REGISTRY",
+    "Affine",
     "Beta",
     "Distribution",
     "Empirical",

@@ -1,20 +1,25 @@
 """The base class of the distribution families: :class:`Distribution` owns the public, vectorized
 methods (``pdf``, ``cdf``, ``ppf``, ``sample``, moments, the characteristic function ``cf``); a family
-implements a few private hooks. Where scipy.stats has the family, its pdf, cdf and ppf are used; the
-characteristic functions are closed forms, except the beta's (:mod:`.beta`). Values in m or rad."""
+declares its parameters (:mod:`.declaration`) and implements a few private hooks. Where scipy.stats
+has the family, its pdf, cdf and ppf are used, imported when first needed; the characteristic
+functions are closed forms, except the beta's (:mod:`.beta`). Values in m or rad."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from abc import ABC, abstractmethod
-from typing import Any
+from collections.abc import Mapping
+from typing import Any, ClassVar, dataclass_transform
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robacc.distributions import declaration
+from robacc.distributions.declaration import Family, Parameterization, parameter, register
 from robacc.exceptions import InputError
 
-__all__ = ["Distribution"]
+__all__ = ["REGISTRY", "Distribution"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[Any]  # numpy stubs type complex arithmetic loosely
@@ -25,30 +30,77 @@ def _check(ok: bool, key: str, value: Any, message: str) -> None:
         raise InputError(message, key=key, value=value, has_value=True)
 
 
-def _finite(key: str, value: Any) -> float:
-    _check(
-        isinstance(value, (int, float, np.floating)) and not isinstance(value, bool),
-        key,
-        value,
-        "must be a number",
-    )
-    _check(math.isfinite(value), key, value, "must be finite")
-    return float(value)
+def _frozen_array(values: ArrayLike) -> FloatArray:
+    """A float64 copy that cannot be written to: a distribution's arrays are part of its value."""
+    out = np.array(values, dtype=np.float64)
+    out.flags.writeable = False
+    return out
 
 
 #: exp(-z^2 / 2) < 1e-17 for z beyond this
 _GAUSS_CUTOFF = math.sqrt(2 * math.log(1e17))
 
 
+@dataclass_transform(frozen_default=True, eq_default=False, field_specifiers=(parameter, dataclasses.field))
 class Distribution(ABC):
     """A univariate distribution of one parameter error.
+
+    A family is a subclass named in its class statement, whose fields are its parameters::
+
+        class Uniform(Distribution, family="uniform"):
+            lo: float = parameter()
+            hi: float = parameter(above("lo"))
+
+    The class becomes a frozen dataclass (assigning a field raises; two distributions are equal only
+    if they are the same object) with the declaration :attr:`family`, registered under its name in
+    :data:`~robacc.distributions.declaration.REGISTRY`. The declaration checks the parameters when
+    one is made (``__post_init__``; a family that derives state extends it) and writes ``repr``.
+    Class statement options: ``wrapper=True`` for a family that wraps another distribution; a class
+    attribute ``alternatives`` lists other :class:`~.declaration.Parameterization` s.
 
     Subclasses implement ``_pdf``, ``_cdf``, ``_cf``, ``_sample``, ``mean``, ``var`` and ``support``;
     ``ppf`` defaults to bisection on the cdf.
     """
 
-    #: True for a distribution with a point mass (no density), e.g. :class:`Fixed`.
-    discrete: bool = False
+    #: the family's declaration (set when the class is defined)
+    family: ClassVar[Family]
+    #: other ways to give the family than its constructor (a class method each)
+    alternatives: ClassVar[tuple[Parameterization, ...]] = ()
+    #: True for a distribution with a point mass (no density), e.g. :class:`Fixed` (a mixture or
+    #: a wrapper sets its own when it is made)
+    discrete: ClassVar[bool] = False
+
+    def __init_subclass__(cls, *, family: str | None = None, wrapper: bool = False, **kw: Any) -> None:
+        super().__init_subclass__(**kw)
+        if family is None:
+            return
+        dataclasses.dataclass(frozen=True, eq=False, repr=False)(cls)
+        cls.family = Family.of(cls, family, wrapper)
+        register(cls)
+
+    def __post_init__(self) -> None:
+        """Check the declared parameters and keep each scalar as a float."""
+        fam = type(self).family
+        held = {p.name: getattr(self, p.attribute) for p in fam.parameters}
+        checked = fam.parameterizations[0].check(held)
+        for p in fam.parameters:
+            if p.scalar:
+                object.__setattr__(self, p.attribute, checked[p.name])
+
+    def _keep(self, **values: Any) -> None:
+        """Set attributes while the distribution is being made (a frozen dataclass refuses later)."""
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+
+    def __repr__(self) -> str:
+        fam = getattr(type(self), "family", None)
+        if fam is None:
+            return f"{type(self).__name__}()"
+        parts = []
+        for p in fam.parameters:
+            text = p.show(getattr(self, p.attribute))
+            parts.append(text if p.positional else f"{p.name}={text}")
+        return f"{type(self).__name__}({', '.join(parts)})"
 
     def pdf(self, x: ArrayLike) -> FloatArray:
         """Probability density at x (1 / unit of x)."""
@@ -153,12 +205,10 @@ class Distribution(ABC):
         """cf(scale * w): the characteristic function of scale * X (used by propagation)."""
         return self.cf(np.multiply(scale, w))
 
-    def __repr__(self) -> str:
-        fields = ", ".join(f"{k}={v!r}" for k, v in self._params().items())
-        return f"{type(self).__name__}({fields})"
 
-    def _params(self) -> dict[str, Any]:
-        return {k: v for k, v in vars(self).items() if not k.startswith("_")}
+#: Every family by name, read-only (``REGISTRY["normal"] is Normal``): what a study file's
+#: ``dist = "normal"`` looks up. A class statement ``class X(Distribution, family="x")`` adds one.
+REGISTRY: Mapping[str, type[Distribution]] = declaration.REGISTRY
 
 
 # --- helper series, stable at small arguments ----------------------------------------------------
@@ -193,9 +243,21 @@ def _g1(z: FloatArray) -> ComplexArray:
 
 # --- the families --------------------------------------------------------------------------------
 class _Scipy(Distribution):
-    """Families whose pdf, cdf, ppf and sampling come from a frozen scipy.stats distribution."""
+    """Families whose pdf, cdf, ppf and sampling come from a frozen scipy.stats distribution, made by
+    the hook :meth:`_scipy` when first needed (importing scipy.stats takes a second; a study that
+    only needs characteristic functions and moments never pays it)."""
 
-    _frozen: Any
+    def _scipy(self) -> Any:
+        """The frozen scipy.stats distribution (imports scipy.stats)."""
+        raise NotImplementedError
+
+    @property
+    def _frozen(self) -> Any:
+        frozen = self.__dict__.get("_frozen_cache")
+        if frozen is None:
+            frozen = self._scipy()
+            object.__setattr__(self, "_frozen_cache", frozen)  # a cache: the distribution is unchanged
+        return frozen
 
     def _pdf(self, x: FloatArray) -> FloatArray:
         return self._frozen.pdf(x)

@@ -5,11 +5,20 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from typing import Any, ClassVar
 
 import numpy as np
-from scipy import special, stats
 
-from robacc.distributions.base import ComplexArray, FloatArray, _check, _finite, _Scipy
+from robacc.distributions.base import ComplexArray, FloatArray, _check, _Scipy
+from robacc.distributions.declaration import (
+    POSITIVE,
+    SHAPE,
+    Parameter,
+    Parameterization,
+    above,
+    inside,
+    parameter,
+)
 
 __all__ = ["BETA_PRODUCT_TERMS", "Beta"]
 
@@ -17,12 +26,14 @@ __all__ = ["BETA_PRODUCT_TERMS", "Beta"]
 @lru_cache(maxsize=256)
 def _jacobi_rule(n: int, r: float, s: float) -> tuple[FloatArray, FloatArray]:
     """Gauss-Jacobi nodes u in (0, 1) and normalized weights for the beta(r, s) weight."""
+    from scipy import special
+
     t, wts = special.roots_jacobi(n, s - 1.0, r - 1.0)  # weight (1 - t)^(s-1) (1 + t)^(r-1)
     u = 0.5 * (1.0 + t)
     return u, wts / wts.sum()
 
 
-class Beta(_Scipy):
+class Beta(_Scipy, family="beta"):
     """beta(r, s) scaled onto [lo, hi] (thesis eqs 3.6, 3.16-3.19).
 
     Y = lo + (hi - lo) X with X ~ beta(r, s): f_Y(y) = f_X((y - lo) / (hi - lo)) / (hi - lo).
@@ -33,13 +44,22 @@ class Beta(_Scipy):
     12.0
     """
 
-    def __init__(self, r: float, s: float, lo: float = 0.0, hi: float = 1.0) -> None:
-        self.r, self.s = _finite("r", r), _finite("s", s)
-        self.lo, self.hi = _finite("lo", lo), _finite("hi", hi)
-        _check(self.r > 0, "r", r, "must be positive")
-        _check(self.s > 0, "s", s, "must be positive")
-        _check(self.lo < self.hi, "hi", hi, f"must be greater than lo = {lo}")
-        self._frozen = stats.beta(self.r, self.s, loc=self.lo, scale=self.hi - self.lo)
+    r: float = parameter(POSITIVE, kind=SHAPE)
+    s: float = parameter(POSITIVE, kind=SHAPE)
+    lo: float = parameter(default=0.0, required_in_file=True)
+    hi: float = parameter(above("lo"), default=1.0, required_in_file=True)
+
+    #: a beta given by its mean and standard deviation on [lo, hi] (:meth:`from_moments`)
+    alternatives: ClassVar[tuple[Parameterization, ...]] = (
+        Parameterization(
+            "from_moments", Parameter("mean", inside("lo", "hi")), Parameter("sigma", POSITIVE), "lo", "hi"
+        ),
+    )
+
+    def _scipy(self) -> Any:
+        from scipy import stats
+
+        return stats.beta(self.r, self.s, loc=self.lo, scale=self.hi - self.lo)
 
     @classmethod
     def from_moments(cls, mean: float, sigma: float, lo: float, hi: float) -> Beta:
@@ -48,12 +68,9 @@ class Beta(_Scipy):
         With m = (mean - lo) / (hi - lo) and v = (sigma / (hi - lo))^2:
         r = m (m (1 - m) / v - 1), s = (1 - m) (m (1 - m) / v - 1).
         """
-        mean, sigma = _finite("mean", mean), _finite("sigma", sigma)
-        lo, hi = _finite("lo", lo), _finite("hi", hi)
-        _check(lo < hi, "hi", hi, f"must be greater than lo = {lo}")
-        _check(lo < mean < hi, "mean", mean, f"must lie strictly inside [lo, hi] = [{lo}, {hi}]")
+        given = cls.family.alternatives[0].check({"mean": mean, "sigma": sigma, "lo": lo, "hi": hi})
+        mean, sigma, lo, hi = (given[k] for k in ("mean", "sigma", "lo", "hi"))
         m = (mean - lo) / (hi - lo)
-        _check(sigma > 0, "sigma", sigma, "must be positive")
         ratio = sigma / (hi - lo)
         _check(
             math.isfinite(ratio) and ratio < 0.5,
@@ -178,6 +195,8 @@ def _beta_cf_asymptotic(t: FloatArray, r: float, s: float, terms: int = 40) -> C
     The first sum is the upper end point's contribution, the second the lower one's; both terminate
     for integer r or s. Negative t by conjugate symmetry.
     """
+    from scipy import special
+
     a, b = r, r + s
     ta = np.abs(t)
     z = 1j * ta

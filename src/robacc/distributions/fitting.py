@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy import stats
 
 from robacc.distributions.base import _check
 from robacc.distributions.beta import Beta
@@ -59,6 +58,8 @@ def fit_beta(
     moments = Beta.from_moments(float(x.mean()), sd, a, b)
     if method == "moments":
         return moments
+    from scipy import stats
+
     kwargs: dict[str, float] = {}
     if lo is not None:
         kwargs["floc"] = a

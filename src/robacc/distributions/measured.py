@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import field
+from typing import Any, cast
 
 import numpy as np
-from numpy.typing import ArrayLike
-from scipy import special, stats
 
 from robacc.distributions.base import (
     _GAUSS_CUTOFF,
@@ -15,15 +14,16 @@ from robacc.distributions.base import (
     Distribution,
     FloatArray,
     _check,
-    _finite,
+    _frozen_array,
     _g0,
     _g1,
 )
+from robacc.distributions.declaration import DENSITY, POSITIVE, parameter
 
 __all__ = ["Empirical", "Tabulated"]
 
 
-class Empirical(Distribution):
+class Empirical(Distribution, family="empirical"):
     """Measured errors, as they are, smoothed into a density.
 
     The measurements are smoothed by a variance-preserving Gaussian kernel estimate (Jones, 1991):
@@ -36,11 +36,20 @@ class Empirical(Distribution):
     propagates.
     """
 
-    def __init__(self, samples: ArrayLike, bandwidth: float | None = None) -> None:
-        x = np.asarray(samples, dtype=np.float64).ravel()
+    #: the measurements (read-only)
+    samples: FloatArray = parameter(vector=True, column="column")
+    #: the kernel's bandwidth h (default Silverman's rule)
+    bandwidth: float | None = parameter(POSITIVE, default=None)
+    # derived when made: the sample mean and variance, the shrunk points, the kernel width used
+    _m: float = field(init=False)
+    _s2: float = field(init=False)
+    _centres: FloatArray = field(init=False)
+    _h: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        x = _frozen_array(np.ravel(self.samples))
         _check(x.size >= 2, "samples", f"{x.size} values", "needs at least 2 measurements")
         _check(bool(np.all(np.isfinite(x))), "samples", "nan/inf", "must all be finite numbers")
-        self.samples = x
         with np.errstate(over="ignore", invalid="ignore"):
             m, s = float(x.mean()), float(x.std())
         _check(
@@ -50,19 +59,16 @@ class Empirical(Distribution):
             "are too large to compute with",
         )
         _check(s > 0, "samples", "all equal", "must not all be equal (use a fixed value instead)")
+        bandwidth = self.bandwidth
         if bandwidth is None:
             iqr = float(np.subtract(*np.percentile(x, [75, 25])))
             spread = min(s, iqr / 1.34) if iqr > 0 else s
             bandwidth = 0.9 * spread * x.size ** (-0.2)
-        self.bandwidth = _finite("bandwidth", bandwidth)
-        _check(self.bandwidth > 0, "bandwidth", bandwidth, "must be positive")
-        self._m, self._s2 = m, s * s
-        shrink = 1.0 / math.sqrt(1 + self.bandwidth**2 / self._s2)
-        self._centres = m + (x - m) * shrink
-        self._h = self.bandwidth * shrink  # the kernel width actually used
-
-    def _params(self) -> dict[str, Any]:
-        return {"n": self.samples.size, "bandwidth": self.bandwidth}
+        self._keep(samples=x, bandwidth=bandwidth)
+        super().__post_init__()  # the bandwidth: finite and positive
+        h = cast(float, self.bandwidth)
+        shrink = 1.0 / math.sqrt(1 + h**2 / (s * s))
+        self._keep(_m=m, _s2=s * s, _centres=m + (x - m) * shrink, _h=h * shrink)  # the kernel width used
 
     def mean(self) -> float:
         return self._m
@@ -82,10 +88,14 @@ class Empirical(Distribution):
         return out.reshape(x.shape)
 
     def _pdf(self, x: FloatArray) -> FloatArray:
+        from scipy import stats
+
         h, c = self._h, self._centres
         return self._chunks(x, lambda v: stats.norm.pdf((v[:, None] - c) / h).mean(axis=1) / h)
 
     def _cdf(self, x: FloatArray) -> FloatArray:
+        from scipy import special
+
         h, c = self._h, self._centres
         return self._chunks(x, lambda v: special.ndtr((v[:, None] - c) / h).mean(axis=1))
 
@@ -109,7 +119,7 @@ class Empirical(Distribution):
         return (self._m, self._s2, m3, m4 - 3 * m2 * m2)
 
 
-class Tabulated(Distribution):
+class Tabulated(Distribution, family="tabulated"):
     """A density given on a grid (a measured histogram), linear between the grid points.
 
     Parameters
@@ -120,9 +130,18 @@ class Tabulated(Distribution):
         Non-negative values at the grid points; normalized here to integrate to one.
     """
 
-    def __init__(self, x: ArrayLike, density: ArrayLike) -> None:
-        xa = np.asarray(x, dtype=np.float64).ravel()
-        fa = np.asarray(density, dtype=np.float64).ravel()
+    #: the grid (read-only)
+    x: FloatArray = parameter(vector=True, column="x_column")
+    #: the density at the grid points, normalized (read-only)
+    density: FloatArray = parameter(kind=DENSITY, vector=True, column="density_column")
+    # derived when made: the cdf at the grid points, the mean and the variance
+    _cum: FloatArray = field(init=False)
+    _mean: float = field(init=False)
+    _var: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        xa = _frozen_array(np.ravel(self.x))
+        fa = np.ravel(np.asarray(self.density, dtype=np.float64))
         _check(
             xa.size >= 2 and xa.size == fa.size,
             "density",
@@ -144,20 +163,17 @@ class Tabulated(Distribution):
         dx = np.diff(xa)
         area = float(np.sum(0.5 * (fa[1:] + fa[:-1]) * dx))
         _check(area > 0, "density", "all zero", "must have a positive integral")
-        self.x, self.density = xa, fa / area
+        self._keep(x=xa, density=_frozen_array(fa / area))
         f0, f1 = self.density[:-1], self.density[1:]
-        self._cum = np.concatenate([[0.0], np.cumsum(0.5 * (f0 + f1) * dx)])
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (f0 + f1) * dx)])
         # moments of each linear piece: int x^k f(x) dx, exactly
         x0 = xa[:-1]
         m1 = dx * (f0 * (x0 + dx / 3) + f1 * (x0 + 2 * dx / 3)) / 2
         m2 = dx * (
             f0 * (x0**2 / 2 + x0 * dx / 3 + dx**2 / 12) + f1 * (x0**2 / 2 + 2 * x0 * dx / 3 + dx**2 / 4)
         )
-        self._mean = float(m1.sum())
-        self._var = float(m2.sum()) - self._mean**2
-
-    def _params(self) -> dict[str, Any]:
-        return {"points": self.x.size, "support": self.support()}
+        mean = float(m1.sum())
+        self._keep(_cum=cum, _mean=mean, _var=float(m2.sum()) - mean**2)
 
     def mean(self) -> float:
         return self._mean

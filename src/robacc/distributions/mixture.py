@@ -2,20 +2,29 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
-from robacc.distributions.base import ComplexArray, Distribution, FloatArray, _check, _finite
+from robacc.distributions.base import ComplexArray, Distribution, FloatArray, _check, _frozen_array
+from robacc.distributions.declaration import DISTRIBUTION, SHAPE, _finite, parameter
 from robacc.distributions.moments import cumulants_from_raw, raw_moments
 
 __all__ = ["Mixture"]
 
 
-class Mixture(Distribution):
-    """sum_k weights_k components_k: with probability weights_k the error follows component k."""
+class Mixture(Distribution, family="mixture"):
+    """sum_k weights_k components_k: with probability weights_k the error follows component k.
 
-    def __init__(self, weights: Sequence[float], components: Sequence[Distribution]) -> None:
+    >>> from robacc.distributions import Normal, Uniform
+    >>> Mixture([3, 1], [Normal(1.0), Uniform(0.0, 2.0)])
+    Mixture(weights=[0.75, 0.25], components=(Normal(sigma=1.0, mean=0.0), Uniform(lo=0.0, hi=2.0)))
+    """
+
+    #: the probabilities of the components, normalized to sum to one (read-only)
+    weights: FloatArray = parameter(kind=SHAPE, vector=True)
+    components: tuple[Distribution, ...] = parameter(kind=DISTRIBUTION, vector=True, key="of")
+
+    def __post_init__(self) -> None:
+        weights, components = self.weights, tuple(self.components)
         w = np.asarray([_finite(f"weights[{i}]", v) for i, v in enumerate(weights)])
         _check(
             len(w) == len(components) and len(w) > 0,
@@ -29,9 +38,17 @@ class Mixture(Distribution):
             list(weights),
             "must be non-negative with a positive sum",
         )
-        self.weights = w / w.sum()
-        self.components = tuple(components)
-        self.discrete = any(c.discrete for c in components)
+        _check(
+            all(isinstance(c, Distribution) for c in components),
+            "components",
+            [type(c).__name__ for c in components],
+            "must all be distributions",
+        )
+        self._keep(
+            weights=_frozen_array(w / w.sum()),
+            components=components,
+            discrete=any(c.discrete for c in components),
+        )
 
     def mean(self) -> float:
         return float(sum(w * c.mean() for w, c in zip(self.weights, self.components, strict=True)))

@@ -6,38 +6,33 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from robacc.distributions import _kernels
-from robacc.distributions.base import (
-    _GAUSS_CUTOFF,
-    ComplexArray,
-    Distribution,
-    FloatArray,
-    _check,
-    _finite,
-    _g1,
-    _Scipy,
-)
+from robacc.distributions.base import _GAUSS_CUTOFF, ComplexArray, Distribution, FloatArray, _g1, _Scipy
+from robacc.distributions.declaration import POSITIVE, above, parameter, within
 
 __all__ = ["Fixed", "Normal", "Triangular", "Uniform"]
 
 
-class Normal(_Scipy):
+class Normal(_Scipy, family="normal"):
     """Gaussian N(mean, sigma^2); cf = exp(i mean w - sigma^2 w^2 / 2).
 
     >>> Normal(sigma=0.1).var()
     0.010000000000000002
     """
 
-    def __init__(self, sigma: float, mean: float = 0.0) -> None:
-        self.sigma = _finite("sigma", sigma)
-        self.mu = _finite("mean", mean)
-        _check(self.sigma > 0, "sigma", sigma, "must be positive (use a fixed value for no spread)")
-        self._frozen = stats.norm(self.mu, self.sigma)
+    sigma: float = parameter(POSITIVE, hint="use a fixed value for no spread")
+    #: the mean (the argument ``mean``; :meth:`mean` is the method every family has)
+    mu: float = parameter(name="mean", default=0.0)
 
-    def _params(self) -> dict[str, Any]:
-        return {"sigma": self.sigma, "mean": self.mu}
+    def __init__(self, sigma: float, mean: float = 0.0) -> None:
+        self._keep(sigma=sigma, mu=mean)
+        self.__post_init__()
+
+    def _scipy(self) -> Any:
+        from scipy import stats
+
+        return stats.norm(self.mu, self.sigma)
 
     def mean(self) -> float:
         return self.mu
@@ -65,13 +60,16 @@ class Normal(_Scipy):
         _kernels.normal_fill_kernel(rng, out.reshape(-1), self.mu, self.sigma)
 
 
-class Uniform(_Scipy):
+class Uniform(_Scipy, family="uniform"):
     """Flat on [lo, hi]; cf = exp(i w (lo + hi) / 2) sin(w h) / (w h), h = (hi - lo) / 2."""
 
-    def __init__(self, lo: float, hi: float) -> None:
-        self.lo, self.hi = _finite("lo", lo), _finite("hi", hi)
-        _check(self.lo < self.hi, "hi", hi, f"must be greater than lo = {lo}")
-        self._frozen = stats.uniform(self.lo, self.hi - self.lo)
+    lo: float = parameter()
+    hi: float = parameter(above("lo"))
+
+    def _scipy(self) -> Any:
+        from scipy import stats
+
+        return stats.uniform(self.lo, self.hi - self.lo)
 
     def mean(self) -> float:
         return 0.5 * (self.lo + self.hi)
@@ -95,18 +93,21 @@ class Uniform(_Scipy):
         out += self.lo
 
 
-class Triangular(_Scipy):
+class Triangular(_Scipy, family="triangular"):
     """Triangular on [lo, hi] with its peak at mode.
 
     The cf is the mixture of its two ramps, each with a closed form that is stable at small w.
     """
 
-    def __init__(self, lo: float, mode: float, hi: float) -> None:
-        self.lo, self.mode, self.hi = _finite("lo", lo), _finite("mode", mode), _finite("hi", hi)
-        _check(self.lo < self.hi, "hi", hi, f"must be greater than lo = {lo}")
-        _check(self.lo <= self.mode <= self.hi, "mode", mode, f"must lie in [lo, hi] = [{lo}, {hi}]")
+    lo: float = parameter()
+    mode: float = parameter(within("lo", "hi"))
+    hi: float = parameter(above("lo"))
+
+    def _scipy(self) -> Any:
+        from scipy import stats
+
         width = self.hi - self.lo
-        self._frozen = stats.triang((self.mode - self.lo) / width, loc=self.lo, scale=width)
+        return stats.triang((self.mode - self.lo) / width, loc=self.lo, scale=width)
 
     def mean(self) -> float:
         return (self.lo + self.mode + self.hi) / 3
@@ -130,13 +131,12 @@ class Triangular(_Scipy):
         return rng.triangular(self.lo, self.mode, self.hi, size)
 
 
-class Fixed(Distribution):
+class Fixed(Distribution, family="fixed"):
     """A known, deterministic error (a bias): X = value with probability 1."""
 
     discrete = True
 
-    def __init__(self, value: float) -> None:
-        self.value = _finite("value", value)
+    value: float = parameter()
 
     def mean(self) -> float:
         return self.value

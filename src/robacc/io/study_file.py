@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from robacc import distributions as D
+from robacc.distributions.declaration import DISTRIBUTION, SHAPE, Family
 from robacc.exceptions import InputError
 from robacc.io.robot_file import robot_from_table, units_from
 from robacc.io.tables import Table, read_toml
@@ -37,18 +39,17 @@ from robacc.units import Units
 
 __all__ = ["FAMILIES", "FAMILY_KEYS", "load_study", "study_from_dict"]
 
-#: Each family's keys, besides ``dist`` and ``mirror`` (and ``from``, ``to`` inside a region).
-FAMILY_KEYS: dict[str, tuple[str, ...]] = {
-    "normal": ("sigma", "mean"),
-    "uniform": ("lo", "hi"),
-    "beta": ("r", "s", "mean", "sigma", "lo", "hi"),
-    "triangular": ("lo", "mode", "hi"),
-    "fixed": ("value",),
-    "empirical": ("samples", "file", "column", "bandwidth"),
-    "tabulated": ("x", "density", "file", "x_column", "density_column"),
-    "mixture": ("weights", "of"),
-    "regions": ("by", "region"),
-}
+#: Each ``dist``'s keys, besides ``dist`` and ``mirror`` (and ``from``, ``to`` inside a region): every
+#: distribution family's from its declaration (:attr:`robacc.distributions.declaration.Family.study_keys`),
+#: and the configuration-dependent ``regions``, in alphabetical order.
+FAMILY_KEYS: dict[str, tuple[str, ...]] = dict(
+    sorted(
+        [
+            *((name, cls.family.study_keys) for name, cls in D.REGISTRY.items() if not cls.family.wrapper),
+            ("regions", ("by", "region")),
+        ]
+    )
+)
 FAMILIES = tuple(FAMILY_KEYS)
 
 
@@ -263,102 +264,125 @@ def _distribution(
     for key in tab.keys():
         if key not in allowed:
             raise tab.error(key, f"unknown key; {family} takes {', '.join(FAMILY_KEYS[family])}")
-    scale = units.scale(kind)
     mirror = tab.boolean("mirror", False)
-
-    def val(key: str, default: Any = None, **kw: Any) -> float:
-        return tab.number(key, **kw) * scale if default is None else tab.number(key, default, **kw) * scale
-
-    def make(build: Any) -> D.Distribution:
-        try:
-            dist = build()
-        except InputError as exc:
-            if exc.file is not None:  # already located by a Table getter
-                raise
-            raise tab.error(
-                exc.key or "dist", exc.message, tab.data.get(exc.key or "dist", exc.value)
-            ) from None
-        try:
-            with np.errstate(over="ignore", invalid="ignore"):
-                spread = float(dist.var() + dist.mean() ** 2)
-        except (OverflowError, ZeroDivisionError):
-            spread = math.inf
-        if not math.isfinite(spread) or spread > 1e100:  # a number no link parameter error can be
-            raise tab.error("dist", "its values are too large to compute with (mean^2 + variance overflows)")
-        return dist
-
     if family == "regions":
         if not allow_regions:
             raise tab.error("dist", "regions cannot be nested inside a mixture or another region")
         if mirror:
             raise tab.error("mirror", "mirror goes on each region's distribution, not on the regions")
-        by = _joint_list(tab, "by", robot)
-        regions = []
-        for rt in tab.tables("region"):
-            lo, hi = rt.number("from"), rt.number("to")
-            _check_angle_bounds(rt, units, lo, hi)
-            inner = _distribution(rt, kind, robot, ws, units, base_dir, allow_regions=False, in_region=True)
-            regions.append(Region(units.to_si(lo, "angle"), units.to_si(hi, "angle"), inner))
-        try:
-            result: Any = Regions(by, tuple(regions))
-        except InputError as exc:
-            raise tab.error("region", exc.message) from None
-        gap = result.uncovered(ws.selector_intervals(by))
-        tab.done()
-        if gap is not None:
-            a, b = (units.from_si(v, "angle") for v in gap)
-            where = f"= {a:.6g}" if gap[0] == gap[1] else f"in [{a:.6g}, {b:.6g})"
-            raise tab.error(
-                "region",
-                f"configurations with {result.label()} {where} {units.angle} fall in no region",
-                None,
-            )
-        return result
-
-    if family == "normal":
-        dist: D.Distribution = make(lambda: D.Normal(sigma=val("sigma"), mean=val("mean", 0.0)))
-    elif family == "uniform":
-        dist = make(lambda: D.Uniform(val("lo"), val("hi")))
-    elif family == "beta":
-        if "r" in tab or "s" in tab:
-            dist = make(lambda: D.Beta(tab.number("r"), tab.number("s"), val("lo"), val("hi")))
-        elif "mean" in tab or "sigma" in tab:
-            dist = make(lambda: D.Beta.from_moments(val("mean"), val("sigma"), val("lo"), val("hi")))
-        else:
-            raise tab.error("dist", "a beta needs r, s, lo, hi or mean, sigma, lo, hi")
-    elif family == "triangular":
-        dist = make(lambda: D.Triangular(val("lo"), val("mode"), val("hi")))
-    elif family == "fixed":
-        dist = make(lambda: D.Fixed(val("value")))
-    elif family == "empirical":
-        if ("samples" in tab) == ("file" in tab):
-            raise tab.error("dist", "an empirical distribution needs samples = [...] or file + column")
-        if "samples" in tab:
-            samples = np.array(tab.numbers("samples")) * scale
-        else:
-            samples = np.array(_csv_column(tab, base_dir, tab.string("column"))) * scale
-        bw = val("bandwidth", positive=True) if "bandwidth" in tab else None
-        dist = make(lambda: D.Empirical(samples, bandwidth=bw))
-    elif family == "tabulated":
-        if "file" in tab:
-            xs = _csv_column(tab, base_dir, tab.string("x_column"))
-            fs = _csv_column(tab, base_dir, tab.string("density_column"))
-        else:
-            xs, fs = tab.numbers("x"), tab.numbers("density")
-        dist = make(lambda: D.Tabulated(np.array(xs) * scale, np.array(fs) / scale))
-    elif family == "mixture":
-        weights = tab.numbers("weights")
-        parts = [
-            _distribution(t, kind, robot, ws, units, base_dir, allow_regions=False) for t in tab.tables("of")
-        ]
-        dist = make(lambda: D.Mixture(weights, parts))
-    else:  # pragma: no cover - FAMILIES is exhaustive
-        raise tab.error("dist", "unknown family")
+        return _regions(tab, kind, robot, ws, units, base_dir)
+    fam = D.REGISTRY[family].family
+    dist = _checked(
+        tab,
+        fam,
+        lambda: _family(
+            tab,
+            fam,
+            units.scale(kind),
+            base_dir,
+            lambda t: _distribution(t, kind, robot, ws, units, base_dir, allow_regions=False),
+        ),
+    )
     tab.done()
     return D.Mirrored(dist) if mirror else dist
 
 
-def _csv_column(tab: Table, base_dir: Path | None, column: str) -> list[float]:
+def _family(
+    tab: Table,
+    fam: Family,
+    scale: float,
+    base_dir: Path | None,
+    component: Callable[[Table], D.Distribution],
+) -> D.Distribution:
+    """A distribution of family ``fam`` from its table, by the family's declaration: the
+    parameterization its keys name, every parameter read as its kind says (a number, an array or a
+    CSV column, a table of distributions) and put in SI units, and the family's own checks."""
+    way = fam.parameterization(set(tab.keys()))
+    if way is None:
+        ways = " or ".join(", ".join(w.keys) for w in fam.parameterizations)
+        raise tab.error("dist", f"{_article(fam.name)} {fam.name} needs {ways}")
+    measured = [p for p in way.parameters if p.column is not None]
+    from_file = "file" in tab
+    if measured and any(p.key in tab for p in measured) == from_file:
+        inline = ", ".join(f"{p.key} = [...]" for p in measured)
+        columns = " + ".join(str(p.column) for p in measured)
+        raise tab.error(
+            "dist", f"{_article(fam.name)} {fam.name} distribution needs {inline} or file + {columns}"
+        )
+    values: dict[str, Any] = {}
+    for p in way.parameters:
+        if p.optional and p.key not in tab:
+            continue  # the constructor's default
+        if p.kind == DISTRIBUTION:
+            values[p.name] = (
+                [component(t) for t in tab.tables(p.key)] if p.vector else component(tab.table(p.key))
+            )
+        elif p.vector:
+            if from_file and p.column is not None:
+                raw = _csv_column(tab, base_dir, p.column)
+            else:
+                raw = tab.numbers(p.key)
+            values[p.name] = raw if p.kind == SHAPE else p.to_si(np.array(raw), scale)
+        else:
+            values[p.name] = p.to_si(tab.number(p.key), scale)
+    return fam.build(way, values)
+
+
+def _article(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
+def _checked(tab: Table, fam: Family, build: Callable[[], D.Distribution]) -> D.Distribution:
+    """``build()``, with a mistake the family finds located in ``tab`` (at the parameter's key, with
+    the value as the file gives it), and a distribution whose numbers overflow refused."""
+    try:
+        dist = build()
+    except InputError as exc:
+        if exc.file is not None:  # already located by a Table getter
+            raise
+        keys = {p.name: p.key for way in fam.parameterizations for p in way.parameters}
+        key = keys.get(exc.key or "", exc.key) or "dist"
+        raise tab.error(key, exc.message, tab.data.get(key, exc.value)) from None
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            spread = float(dist.var() + dist.mean() ** 2)
+    except (OverflowError, ZeroDivisionError):
+        spread = math.inf
+    if not math.isfinite(spread) or spread > 1e100:  # a number no link parameter error can be
+        raise tab.error("dist", "its values are too large to compute with (mean^2 + variance overflows)")
+    return dist
+
+
+def _regions(
+    tab: Table, kind: str, robot: SerialArm, ws: Workspace, units: Units, base_dir: Path | None
+) -> Regions:
+    by = _joint_list(tab, "by", robot)
+    regions = []
+    for rt in tab.tables("region"):
+        lo, hi = rt.number("from"), rt.number("to")
+        _check_angle_bounds(rt, units, lo, hi)
+        inner = _distribution(rt, kind, robot, ws, units, base_dir, allow_regions=False, in_region=True)
+        regions.append(Region(units.to_si(lo, "angle"), units.to_si(hi, "angle"), inner))
+    try:
+        result = Regions(by, tuple(regions))
+    except InputError as exc:
+        raise tab.error("region", exc.message) from None
+    gap = result.uncovered(ws.selector_intervals(by))
+    tab.done()
+    if gap is not None:
+        a, b = (units.from_si(v, "angle") for v in gap)
+        where = f"= {a:.6g}" if gap[0] == gap[1] else f"in [{a:.6g}, {b:.6g})"
+        raise tab.error(
+            "region",
+            f"configurations with {result.label()} {where} {units.angle} fall in no region",
+            None,
+        )
+    return result
+
+
+def _csv_column(tab: Table, base_dir: Path | None, column_key: str) -> list[float]:
+    """The numbers in the column that ``column_key`` names, of the CSV file ``file`` names."""
+    column = tab.string(column_key)
     rel = tab.string("file")
     path = Path(rel) if base_dir is None or Path(rel).is_absolute() else base_dir / rel
     try:
@@ -372,11 +396,7 @@ def _csv_column(tab: Table, base_dir: Path | None, column: str) -> list[float]:
         raise tab.error("file", f"{path} is empty")
     header = [h.strip() for h in rows[0]]
     if column not in header:
-        raise tab.error(
-            "column" if "column" in tab else "x_column",
-            f"{path} has no column {column!r} (it has {', '.join(header)})",
-            column,
-        )
+        raise tab.error(column_key, f"{path} has no column {column!r} (it has {', '.join(header)})", column)
     i = header.index(column)
     values = []
     for line, row in enumerate(rows[1:], start=2):
