@@ -32,6 +32,7 @@ robacc.exceptions.InputError: hi = 0.5: must be greater than lo = 1.0
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Collection, Mapping
 from types import MappingProxyType
@@ -361,12 +362,12 @@ class Family:
     #: wraps another distribution (affine, mirrored): not a ``dist`` a study file names
     wrapper: bool = False
 
-    @property
+    @functools.cached_property
     def parameterizations(self) -> tuple[Parameterization, ...]:
         """The constructor's parameterization first, then the alternatives."""
         return (Parameterization(None, *self.parameters), *self.alternatives)
 
-    @property
+    @functools.cached_property
     def study_keys(self) -> tuple[str, ...]:
         """The keys a study file's table of this family may hold (besides ``dist``, ``mirror``):
         every parameterization's keys, those that tell them apart first; and where a CSV column can

@@ -49,6 +49,11 @@ class Normal(_Scipy, family="normal"):
     def cf_cutoff(self) -> float:
         return _GAUSS_CUTOFF / self.sigma
 
+    def _cumulants(self) -> tuple[float, float, float, float]:
+        # kappa_n = 0 for n > 2: exactly what scipy's stats(moments="mvsk") gives (0 skewness and
+        # excess kurtosis), without importing scipy.stats
+        return (self.mu, self.var(), 0.0, 0.0)
+
     def _sample(self, rng: np.random.Generator, size: int | tuple[int, ...]) -> FloatArray:
         return rng.normal(self.mu, self.sigma, size)  # numpy's sampler directly: one pass, no scipy overhead
 
