@@ -107,3 +107,77 @@ def test_a_level_outside_0_1_is_an_input_error(level):
     comp = robacc.propagate(_one_to_one(Normal(1e-3)), twin=False)["dX"]
     with pytest.raises(InputError, match="quantile levels"):
         comp.ppf(level)
+
+
+def _puma_with(theta2: robacc.distributions.Distribution) -> robacc.Study:
+    puma = robacc.models.get("puma560")
+    errors = {f"a{k}": Normal(5e-5) for k in range(1, 7)} | {"theta2": theta2}
+    q = np.radians([0, 45, -90, 0, 45, 0])
+    return robacc.Study(puma, robacc.Workspace.fixed(q), robacc.ErrorModel.from_names(6, errors))
+
+
+@pytest.mark.parametrize(
+    "theta2",
+    [
+        Mixture(
+            [0.5, 0.5],
+            [
+                Normal(np.radians(0.002), mean=np.radians(-0.02)),
+                Normal(np.radians(0.002), mean=np.radians(0.02)),
+            ],
+        ),
+        Empirical(np.random.default_rng(1).normal(0.0, np.radians(0.01), 60)),
+    ],
+    ids=["backlash mixture", "60 gaussian-like measurements"],
+)
+def test_quantiles_where_the_cdf_rises_by_rounding_noise(theta2):
+    """Backlash (two normals at +-0.02 deg) and an empirical error of 60 measurements crashed summary and
+    run with scipy's "`dydx` must contain only finite values": tail steps of the cdf of 6e-198 overflowed
+    PCHIP's slopes. Every component's quantiles are now finite, ordered, and agree with first-order
+    Monte Carlo within its band (five binomial standard errors in p, one cell and one bin in x)."""
+    study = _puma_with(theta2)
+    exact = robacc.propagate(study)
+    mc = robacc.propagate(study, robacc.MonteCarlo(samples=200_000, seed=2, linear=True))
+    levels = np.array([0.00135, 0.5, 0.99865])
+    band = 5 * np.sqrt(levels * (1 - levels) / 200_000)
+    assert exact.twin is not None
+    for name, comp in [*exact.components.items(), *exact.twin.components.items()]:
+        q = comp.ppf(levels)  # the tails of deltaY and deltaZ held the 6e-198 steps
+        assert np.all(np.isfinite(q)) and np.all(np.diff(q) >= 0), (name, q)
+    for name in ("dX", "dY", "dZ"):
+        q = exact[name].ppf(levels)
+        slack = _cell(exact[name], q) + _cell(mc[name], q)
+        lo, hi = mc[name].ppf(np.clip(levels - band, 0, 1)), mc[name].ppf(np.clip(levels + band, 0, 1))
+        assert np.all((q >= lo - slack) & (q <= hi + slack)), (name, q, lo, hi)
+
+
+BACKLASH = """
+[units]
+length = "mm"
+angle = "deg"
+[robot]
+model = "puma560"
+[configuration]
+q = [0, 45, -90, 0, 45, 0]
+[errors]
+a = { dist = "normal", sigma = 0.05 }
+[errors.link.2]
+theta = { dist = "mixture", weights = [0.5, 0.5], of = [
+  { dist = "normal", mean = -0.02, sigma = 0.002 }, { dist = "normal", mean = 0.02, sigma = 0.002 } ] }
+"""
+
+
+def test_summary_of_a_backlash_study_runs(tmp_path):
+    """The issue's backlash study through the command line (it exited with a traceback)."""
+    import json
+
+    from click.testing import CliRunner
+
+    from robacc.cli import main
+
+    path = tmp_path / "backlash.toml"
+    path.write_text(BACKLASH)
+    run = CliRunner().invoke(main, ["summary", str(path), "--json"])
+    assert run.exit_code == 0, run.output
+    dx = json.loads(run.stdout)["components"]["dX"]
+    assert dx["quantiles"]["0.00135"] < dx["quantiles"]["0.5"] < dx["quantiles"]["0.99865"]

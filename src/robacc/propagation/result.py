@@ -83,8 +83,13 @@ class ComponentResult:
 
     @cached_property
     def _ppf_interp(self) -> PchipInterpolator:
+        """PCHIP through (cdf, edge), leaving out rises of the cdf below 1e-15 (a tail's rounding
+        noise, down to 6e-198 for a smoothed empirical law): their slopes overflow PCHIP's derivative
+        estimate, and no quantile level a user asks for falls in them; the cell constraint of
+        :meth:`ppf` keeps the quantile where the mass is all the same."""
         e, c = self._monotone
-        return PchipInterpolator(c, e, extrapolate=False)
+        ok = np.concatenate([[True], np.diff(c) > 1e-15])
+        return PchipInterpolator(c[ok], e[ok], extrapolate=False)
 
     def cdf(self, x: ArrayLike) -> FloatArray:
         """P(Y <= x): the cdf is exact at the lattice edges, monotone-cubic (PCHIP) between them."""
