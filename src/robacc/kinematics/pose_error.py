@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from robacc.exceptions import InputError
 from robacc.kinematics.geometry import rotation_vectors
 from robacc.kinematics.robot import FloatArray, SerialArm
 
@@ -47,7 +48,13 @@ def pose_error(robot: SerialArm, q: ArrayLike, errors: ArrayLike) -> PoseError:
     >>> bool(np.allclose(e.linear, e.nonlinear, atol=1e-12))
     True
     """
-    e = np.asarray(errors, dtype=np.float64).reshape(robot.params.shape)
+    e = np.asarray(errors, dtype=np.float64)
+    if e.shape not in (robot.params.shape, (robot.params.size,)):
+        n, width = robot.params.shape
+        raise InputError(f"needs shape ({n}, {width}) or ({n * width},)", key="errors", value=e.shape)
+    if not np.all(np.isfinite(e)):
+        raise InputError("must be finite numbers", key="errors", value="nan/inf", has_value=True)
+    e = e.reshape(robot.params.shape)
     qa = np.asarray(q, dtype=np.float64)
     linear = robot.error_jacobian(qa) @ e.reshape(-1)
     t0 = robot.fkine(qa)

@@ -184,6 +184,8 @@ class SerialArm:
                 key="q",
                 value=qa.shape,
             )
+        if not np.all(np.isfinite(qa)):
+            raise InputError("joint values must be finite numbers", key="q", value="nan/inf", has_value=True)
         pa = self.params if params is None else np.asarray(params, dtype=np.float64)
         if pa.ndim < 2 or pa.shape[-2:] != (self.n, width):
             raise InputError(

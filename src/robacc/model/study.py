@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS, SerialArm
 from robacc.model.error_model import ErrorModel
 from robacc.model.workspace import Workspace
@@ -24,6 +26,26 @@ class Output:
     components: tuple[str, ...] = COMPONENTS
     quantiles: tuple[float, ...] = DEFAULT_QUANTILES
     envelope: float | None = None
+
+    def __post_init__(self) -> None:
+        unknown = [c for c in self.components if c not in COMPONENTS]
+        if unknown or not self.components:
+            raise InputError(
+                f"must be some of {', '.join(COMPONENTS)}", key="components", value=list(self.components)
+            )
+        bad = [p for p in self.quantiles if not (isinstance(p, int | float) and 0.0 < p < 1.0)]
+        if bad or not self.quantiles:
+            raise InputError(
+                "quantile levels must lie strictly between 0 and 1",
+                key="quantiles",
+                value=list(self.quantiles),
+            )
+        if self.envelope is not None and not (
+            isinstance(self.envelope, int | float) and math.isfinite(self.envelope) and self.envelope > 0
+        ):
+            raise InputError(
+                "must be a positive radius in m", key="envelope", value=self.envelope, has_value=True
+            )
 
 
 @dataclass(frozen=True)
