@@ -74,6 +74,13 @@ class ChunkStore:
 
     def __init__(self, out: Path, name: str, identity: Mapping[str, Any], *, resume: bool) -> None:
         self.dir = Path(out) / PARTIAL / name
+        for part in (Path(out) / PARTIAL, self.dir):  # never delete or write through a link out of OUT
+            if part.is_symlink():
+                raise InputError(
+                    f"{part} is a symbolic link; robacc keeps its partial results only in a real folder "
+                    "inside the output folder (remove the link)",
+                    key="--out",
+                )
         self.identity = json.loads(json.dumps(dict(identity), sort_keys=True))
         manifest = self.dir / "job.json"
         if resume and manifest.is_file():

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from robacc.exceptions import InputError
+from robacc.io.tables import regular_file
 from robacc.units import Units
 
 __all__ = ["joints_from_columns", "read_csv_columns", "read_measurements", "read_numbers", "read_waypoints"]
@@ -17,9 +18,9 @@ def read_csv_columns(path: str | Path, columns: list[str]) -> dict[str, np.ndarr
     """Numeric columns of a CSV file with a header row; mistakes name the file, column and line."""
     import csv
 
-    p = Path(path)
+    p = regular_file(Path(path))
     try:
-        with p.open(newline="") as fh:
+        with p.open(newline="", encoding="utf-8-sig") as fh:
             rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
     except FileNotFoundError:
         raise InputError("file not found", file=p) from None

@@ -10,7 +10,6 @@ joint vectors; and ``convention = "mdh"`` for a table in Craig's modified DH for
 
 from __future__ import annotations
 
-import json
 import math
 from functools import cache
 from importlib.resources import files
@@ -20,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from robacc.exceptions import InputError
-from robacc.io.tables import Table, read_toml
+from robacc.io.tables import Table, read_toml, toml_string
 from robacc.kinematics import (
     PARAMETERS,
     Link,
@@ -222,9 +221,9 @@ def robot_to_toml(robot: SerialArm, units: Units | None = None, comment: str = "
     u = units or Units("m", "deg")
     lines = [f"# {line}" for line in comment.splitlines()] if comment else []
     lines += ["[units]", f'length = "{u.length}"', f'angle = "{u.angle}"', "", "[robot]"]
-    lines.append(f"name = {json.dumps(robot.name)}")
+    lines.append(f"name = {toml_string(robot.name)}")
     if robot.source:
-        lines.append(f"source = {json.dumps(robot.source)}")
+        lines.append(f"source = {toml_string(robot.source)}")
     for link in robot.links:
         lines += ["", "[[robot.link]]", f'joint = "{link.joint}"']
         for name, value in zip(PARAMETERS, link.params, strict=True):

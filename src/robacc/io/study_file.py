@@ -385,8 +385,10 @@ def _csv_column(tab: Table, base_dir: Path | None, column_key: str) -> list[floa
     column = tab.string(column_key)
     rel = tab.string("file")
     path = Path(rel) if base_dir is None or Path(rel).is_absolute() else base_dir / rel
+    if path.exists() and not path.is_file():
+        raise tab.error("file", f"not a regular file (a folder, device or pipe): {path}")
     try:
-        with path.open(newline="") as fh:
+        with path.open(newline="", encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
     except FileNotFoundError:
         raise tab.error("file", f"no such file: {path}") from None

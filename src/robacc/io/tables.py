@@ -24,17 +24,49 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     """Parse a TOML file; a missing, unreadable or malformed file raises :class:`InputError`."""
     p = Path(path)
     try:
-        data = p.read_bytes()
-    except FileNotFoundError:
-        raise InputError("file not found", file=p) from None
+        data = regular_file(p).read_bytes()
     except OSError as exc:
         raise InputError(f"cannot read the file ({exc.strerror})", file=p) from None
     try:
-        return tomllib.loads(data.decode("utf-8"))
+        return tomllib.loads(data.decode("utf-8-sig"))  # a byte-order mark (Windows editors) is not content
     except UnicodeDecodeError:
         raise InputError("not a text (UTF-8) file", file=p) from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"not valid TOML: {exc}", file=p) from None
+    except RecursionError:
+        raise InputError("tables or arrays nested too deeply to be a study or robot file", file=p) from None
+
+
+def regular_file(path: Path) -> Path:
+    """``path`` if it is a regular file; a missing one, a folder, a device (/dev/zero would be read
+    forever) or a FIFO (would wait forever) raises :class:`InputError` before anything is read."""
+    if not path.exists():
+        raise InputError("file not found", file=path)
+    if not path.is_file():
+        raise InputError("not a regular file (a folder, device or pipe)", file=path)
+    return path
+
+
+def toml_string(text: str) -> str:
+    r"""``text`` as a TOML basic string: quote and backslash escaped, and the control characters TOML
+    forbids (U+0000-U+001F but tab, and U+007F) as \uXXXX; everything else, emoji included, as it is
+    (the file is UTF-8). ``json.dumps`` is not TOML: it writes emoji as surrogate pairs, which TOML
+    refuses, and leaves U+007F raw.
+
+    >>> import tomllib
+    >>> name = 'arm "A" \\ \U0001f916 \x07 \x7f'
+    >>> tomllib.loads(f"name = {toml_string(name)}")["name"] == name
+    True
+    """
+    out = []
+    for ch in text:
+        if ch in ('"', "\\"):
+            out.append("\\" + ch)
+        elif (ord(ch) < 0x20 and ch != "\t") or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 class Table:
