@@ -1,4 +1,4 @@
-"""The one exception type for a user's mistakes.
+"""The one exception type for a user's mistakes, and the one warning for a missed accuracy target.
 
 Every reader (robot files, study files, CLI arguments) raises :class:`InputError` with the file, the key
 and the offending value, so that the command line can print one clear line and exit with status 2.
@@ -15,6 +15,9 @@ __all__ = ["AccuracyWarning", "InputError"]
 class InputError(ValueError):
     """A mistake in something the user supplied: a file, a key, a value.
 
+    A ``ValueError``; its message is one line, ``file: key = value: what is wrong``, which the command
+    line prints as ``robacc: error: ...`` with exit status 2.
+
     Parameters
     ----------
     message : str
@@ -24,7 +27,9 @@ class InputError(ValueError):
     key : str, optional
         The dotted key inside it, e.g. ``robot.link[2].alpha``.
     value : object, optional
-        The offending value, shown with ``repr``.
+        The offending value, shown with ``repr`` (shortened to 60 characters).
+    has_value : bool, optional
+        Whether ``value`` was given (default: it is not None); True shows a ``None`` too.
 
     Examples
     --------
@@ -58,12 +63,6 @@ class InputError(ValueError):
             where.append(_short_repr(self.value))
         return ": ".join([*where, self.message])
 
-    def with_file(self, file: str | Path) -> InputError:
-        """The same mistake, located in ``file`` (used when a reader learns the file late)."""
-        if self.file:
-            return self
-        return InputError(self.message, file=file, key=self.key, value=self.value, has_value=self.has_value)
-
 
 def _short_repr(value: Any, limit: int = 60) -> str:
     text = repr(value)
@@ -71,4 +70,20 @@ def _short_repr(value: Any, limit: int = 60) -> str:
 
 
 class AccuracyWarning(UserWarning):
-    """A requested accuracy could not be reached; the result carries its error estimate."""
+    """A requested accuracy could not be reached; the result carries its error estimate.
+
+    Raised as a warning, not an error: the answer is still returned, with its own error estimate
+    (``component.error``, ``result.info``, ``envelope.error``) saying how far it may be off. Where a
+    number must meet its target, turn the warning into an exception.
+
+    Examples
+    --------
+    >>> import warnings, robacc
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("error", robacc.AccuracyWarning)  # a missed target now raises
+    ...     try:
+    ...         warnings.warn("frequency budget reached", robacc.AccuracyWarning)
+    ...     except robacc.AccuracyWarning as w:
+    ...         print("caught:", w)
+    caught: frequency budget reached
+    """

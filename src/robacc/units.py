@@ -20,12 +20,31 @@ _ANGLE = {"rad": 1.0, "deg": math.pi / 180.0}
 
 @dataclass(frozen=True)
 class Units:
-    """A pair of units for lengths and angles.
+    """The units of a file or a command line: one for lengths, one for angles.
+
+    Inside robacc everything is m and rad; a study file's or robot file's ``[units]`` table, or a
+    command's ``--length-unit`` / ``--angle-unit``, say how its numbers are written, and these convert
+    them on the way in and out. Lengths are the parameters d and a (and a placement's x, y, z), the
+    position errors dX, dY, dZ and prismatic joint values; angles are theta, alpha, beta (and roll,
+    pitch, yaw), the orientation errors deltaX, deltaY, deltaZ and revolute joint values.
+
+    Parameters
+    ----------
+    length : {"m", "mm"}
+        Default "m".
+    angle : {"deg", "rad"}
+        Default "deg".
+
+    Raises
+    ------
+    InputError
+        For any other unit, naming ``units.length`` or ``units.angle``.
 
     Examples
     --------
-    >>> u = Units("mm", "deg")
-    >>> u.to_si(90.0, "angle"), u.to_si(1000.0, "length")
+    >>> import robacc
+    >>> u = robacc.Units("mm", "deg")
+    >>> u.to_si(90.0, "angle"), u.to_si(1000.0, "length")  # -> rad, m
     (1.5707963267948966, 1.0)
     >>> u.of_component("deltaX"), u.of_parameter("a")
     ('deg', 'mm')
@@ -41,15 +60,16 @@ class Units:
             raise InputError("angle unit must be 'deg' or 'rad'", key="units.angle", value=self.angle)
 
     def scale(self, kind: str) -> float:
-        """SI value of one file unit of ``kind`` ("length" or "angle")."""
+        """The SI value (m or rad) of one unit of ``kind`` ("length" or "angle"): 1e-3 for mm, pi/180
+        for deg."""
         return _LENGTH[self.length] if kind == "length" else _ANGLE[self.angle]
 
     def to_si(self, value: Any, kind: str) -> Any:
-        """``value`` (a number or an array) in SI units."""
+        """``value`` (a number or an array of any shape) in these units, converted to m or rad."""
         return value * self.scale(kind)
 
     def from_si(self, value: Any, kind: str) -> Any:
-        """``value`` (a number or an array) from SI into these units."""
+        """``value`` (a number or an array of any shape) in m or rad, converted to these units."""
         return value / self.scale(kind)
 
     @staticmethod
@@ -64,10 +84,9 @@ class Units:
         return "length" if name.startswith("d") and not name.startswith("delta") else "angle"
 
     def of_parameter(self, name: str) -> str:
+        """The unit of link or placement parameter ``name`` ("a" -> the length unit)."""
         return self.length if self.kind_of_parameter(name) == "length" else self.angle
 
     def of_component(self, name: str) -> str:
+        """The unit of error component ``name`` ("dX" -> the length unit, "deltaX" -> the angle unit)."""
         return self.length if self.kind_of_component(name) == "length" else self.angle
-
-    def of_joint(self, joint: str) -> str:
-        return self.angle if joint == "revolute" else self.length

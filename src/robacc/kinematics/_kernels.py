@@ -1,12 +1,18 @@
-"""Compiled kernels for the two hot loops: forward kinematics and the error Jacobian.
+"""Compiled kernels of the kinematics: forward kinematics and the error Jacobian of the link form,
+the Monte Carlo pose error of sampled parameter errors, and forward kinematics of a URDF chain.
 
-Each kernel walks one configuration's chain in scalar registers (a 3x4 affine matrix as twelve floats)
-and runs the batch in parallel with ``numba.prange``. The numpy implementations in
-:mod:`robacc.kinematics` compute the same thing and are what the tests compare these against.
+``fkine_kernel``, ``error_jacobian_kernel`` and ``chain_fkine_kernel`` walk one configuration's chain
+in scalar registers (a 3x4 affine matrix as twelve floats) and run the batch in parallel with
+``numba.prange``. ``pose_error_kernel`` is serial and releases the GIL (the Monte Carlo threads each
+call it): it walks tiles of :data:`TILE` samples link by link, shifting precomputed cosines and sines
+of the nominal angles by each error's short Taylor series. The plain numpy implementations in
+:mod:`robacc.kinematics._reference` (and :meth:`robacc.kinematics.Chain.fkine_numpy`) compute the same
+things and are what the tests compare these against.
 
 Array conventions (all float64, C-contiguous):
     q       (Q, n)      joint values; Q == 1 broadcasts over the batch
-    params  (P, n, 5)   link parameters [theta, d, a, alpha, beta]; P == 1 broadcasts
+    params  (P, n, 5)   link parameters [theta, d, a, alpha, beta]; P == 1 broadcasts (a chain's:
+                        (P, n, 6) placements [x, y, z, roll, pitch, yaw], with axis (n, 3))
     revolute (n,)       bool, True for a revolute joint (q adds to theta), False for prismatic (to d)
     base, tool (4, 4)
 """
@@ -26,7 +32,6 @@ __all__ = [
     "error_jacobian_kernel",
     "fkine_kernel",
     "pose_error_kernel",
-    "warm_up",
 ]
 
 
@@ -545,13 +550,3 @@ def chain_fkine_kernel(q, params, axis, revolute, base, tool, out):  # pragma: n
             )
             t = _mul(t, _motion(axis[j, 0], axis[j, 1], axis[j, 2], q[qi, j], revolute[j]))
         _store(_mul(t, tl), out, b)
-
-
-def warm_up() -> None:
-    """Compile (or load from the cache) both kernels on a one-link chain."""
-    q = np.zeros((1, 1))
-    params = np.zeros((1, 1, 5))
-    rev = np.ones(1, dtype=np.bool_)
-    eye = np.eye(4)
-    fkine_kernel(q, params, rev, eye, eye, np.empty((1, 4, 4)))
-    error_jacobian_kernel(q, params, rev, eye, eye, np.empty((1, 6, 5)))
