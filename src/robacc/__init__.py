@@ -2,8 +2,20 @@
 
 The front door: every name a user needs, without deep imports. SI units and radians throughout;
 a study file's units are applied when it is read. Names load on first use, so that ``import robacc``
-(and the command line) stays fast.
+(and the command line) stays fast. docs/api.md lists every name with its docstring.
 
+- Robots: :class:`Robot` (links :class:`Link` in the five-parameter form of thesis eq A.3),
+  :class:`Chain` (URDF joint placements), :func:`load_robot`, :mod:`models` (the built-ins);
+  :func:`pose_error` (:class:`PoseError`) for fixed parameter errors.
+- The question: :class:`Study` of a :class:`Workspace` and an :class:`ErrorModel`
+  (:mod:`distributions` for the families), read from a file by :func:`load_study`, in :class:`Units`.
+- The answer: :func:`propagate` with :class:`Exact`, :class:`Gaussian` or :class:`MonteCarlo` gives a
+  :class:`Result`; :mod:`analysis` maps, ranks, compensates, allocates and calibrates.
+- Mistakes raise :class:`InputError`; a missed accuracy target warns with :class:`AccuracyWarning`.
+- :data:`PARAMETERS` and :data:`COMPONENTS` name the columns and rows of the error Jacobian.
+
+Examples
+--------
 >>> import robacc
 >>> puma = robacc.models.get("puma560")
 >>> puma.error_jacobian(puma.configurations["nominal"]).shape
@@ -86,7 +98,19 @@ __all__ = [
 
 def demo_study() -> str:
     """The path of the built-in demo study (the PUMA 560, all 30 link parameters wrong, in mixed
-    families, at the nominal pose): what ``make demo`` runs."""
+    families, at the nominal pose): what ``make demo`` runs.
+
+    Returns
+    -------
+    str
+        The path of ``puma560_mixed.toml`` inside the installed package.
+
+    Examples
+    --------
+    >>> import robacc
+    >>> robacc.demo_study().endswith("puma560_mixed.toml")
+    True
+    """
     from importlib.resources import files
 
     return str(files("robacc").joinpath("studies", "puma560_mixed.toml"))

@@ -1,6 +1,6 @@
 """Reading robots from TOML: robot files, built-in models and the ``[robot]`` table of a study.
 
-The format is the ``[robot]`` table of ``shared/spec/study-format.md`` (one ``[[robot.link]]`` per link,
+The format is the ``[robot]`` table of the study format (docs/study-format.md: one ``[[robot.link]]`` per link,
 base to tip, optional ``[robot.base]`` / ``[robot.tool]`` with ``xyz`` and ``rpy``), plus these
 extensions: an optional top-level ``[units]`` table (a robot file without one takes the units of the
 study that names it, else m and deg); ``name`` and ``source``; ``[robot.configurations]`` with named
@@ -47,9 +47,14 @@ def load_robot(
 ) -> SerialArm:
     """Read a robot file: TOML (this project's format), or URDF (``.urdf``, the ``urdf`` extra).
 
+    A TOML robot file is a ``[robot]`` table of links in the five-parameter form (thesis eq A.3), or
+    in Craig's modified DH form (``convention = "mdh"``, converted exactly); a URDF is converted to
+    that form exactly, or kept as joint placements. Everything returned is in m and rad.
+
     Parameters
     ----------
     path : str or Path
+        A ``.toml`` robot file (docs/study-format.md) or a ``.urdf`` file.
     units : Units, optional
         TOML: units to assume when the file has no ``[units]`` table (default m, deg).
     base, tip : str, optional
@@ -59,11 +64,23 @@ def load_robot(
         placements, whose six parameters are then the errors (a :class:`robacc.kinematics.Chain`); see
         :mod:`robacc.io.urdf`.
 
+    Returns
+    -------
+    Robot or Chain
+        Lengths in m, angles in rad, whatever the file's units.
+
+    Raises
+    ------
+    InputError
+        For a missing file or a mistake in it, naming the file, the key and the value.
+
     Examples
     --------
+    >>> import robacc
     >>> from importlib.resources import files
-    >>> load_robot(files("robacc.models") / "puma560.toml").n
-    6
+    >>> puma = robacc.load_robot(files("robacc.models") / "puma560.toml")  # a file in m and deg
+    >>> puma.n, puma.params.shape, round(float(puma.params[1, 2]), 4)  # a2 = 431.8 mm, in m
+    (6, (6, 5), 0.4318)
     """
     p = Path(path)
     if p.suffix.lower() == ".urdf":

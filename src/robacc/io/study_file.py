@@ -55,14 +55,35 @@ FAMILIES = tuple(FAMILY_KEYS)
 def load_study(path: str | Path) -> Study:
     """Read and check a study file; paths inside it resolve relative to its folder.
 
+    The file (docs/study-format.md) names the robot, the configuration (fixed, or uniform over
+    restricted ranges: the mixture of thesis eq 3.34) and each link parameter's error distribution
+    (normal, uniform, the scaled beta of thesis eqs 3.6 and 3.14-3.19, ..., or one per
+    sub-workvolume); its ``[units]`` are applied here, so that the study holds m and rad.
+
+    Parameters
+    ----------
+    path : str or Path
+        The study file (TOML).
+
+    Returns
+    -------
+    Study
+        SI units (m, rad) inside; ``study.units`` are the file's, for printing.
+
+    Raises
+    ------
+    InputError
+        For any mistake, with one line naming the file, the dotted key and the value.
+
     Examples
     --------
-    >>> import tempfile, pathlib
+    >>> import tempfile, pathlib, robacc
     >>> p = pathlib.Path(tempfile.mkdtemp()) / "s.toml"
     >>> _ = p.write_text('[robot]\\nmodel = "thesis1dof"\\n[configuration]\\nq = [30]\\n'
     ...                  '[errors]\\na = { dist = "normal", sigma = 0.001 }\\n')
-    >>> load_study(p).errors.active
-    [2]
+    >>> study = robacc.load_study(p)  # units: m and deg by default
+    >>> study.errors.active, round(float(study.workspace.q[0]), 6)  # a1's error; q1 = 30 deg, in rad
+    ([2], 0.523599)
     """
     p = Path(path)
     return study_from_dict(read_toml(p), file=p, base_dir=p.parent)

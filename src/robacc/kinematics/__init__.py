@@ -3,6 +3,17 @@ joint placements, forward kinematics, the error Jacobian (thesis chapter 2) and 
 parameter errors. SI units and radians; batch dimensions first. See docs/conventions.md.
 
 Knows no files and no probability.
+
+Examples
+--------
+The columns of the error Jacobian are link-major over :data:`PARAMETERS`, its rows are
+:data:`COMPONENTS`:
+
+>>> from robacc.kinematics import COMPONENTS, PARAMETERS
+>>> PARAMETERS
+('theta', 'd', 'a', 'alpha', 'beta')
+>>> COMPONENTS
+('dX', 'dY', 'dZ', 'deltaX', 'deltaY', 'deltaZ')
 """
 
 from robacc.kinematics.chain import PLACEMENT, Chain, Joint

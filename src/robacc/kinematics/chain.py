@@ -123,8 +123,22 @@ def _motion(q: FloatArray, axis: tuple[float, ...], revolute: bool) -> FloatArra
 class Chain(SerialArm):
     """An immutable serial chain of URDF joints; the errors are the joints' placement parameters.
 
-    It offers what :class:`robacc.Robot` offers to the rest of robacc (``n``, ``params``, ``fkine``,
-    ``error_jacobian``, ``limits``, ...), with six parameters per joint (:data:`PLACEMENT`).
+    T(q) = base prod_i [Trans(x_i, y_i, z_i) Rot(z, yaw_i) Rot(y, pitch_i) Rot(x, roll_i) M_i(q_i)] tool,
+    as URDF writes a chain (the module docstring has the error columns: each a differential
+    rotation delta and dP = delta x P + d, as in thesis eq 2.58). It offers what :class:`robacc.Robot`
+    offers to the rest of robacc (``n``, ``params``, ``fkine``, ``error_jacobian``, ``limits``, ...),
+    with six parameters per joint (:data:`PLACEMENT`), so the error Jacobian has shape (..., 6, 6n).
+
+    Attributes
+    ----------
+    links : tuple of Joint, length n
+    base, tool : ndarray, shape (4, 4)
+        Homogeneous transforms, m.
+    name, source : str
+    configurations : mapping of str to ndarray, shape (n,)
+        Named configurations, rad / m.
+    params : ndarray, shape (n, 6)
+        The nominal placements [x, y, z, roll, pitch, yaw] per joint, m and rad.
 
     Examples
     --------
@@ -157,7 +171,18 @@ class Chain(SerialArm):
         source: str = "",
         configurations: Mapping[str, ArrayLike] | None = None,
     ) -> Chain:
-        """A chain from its joints (base to tip) and optional 4x4 base and tool transforms."""
+        """A chain from its moving joints (base to tip) and optional base and tool transforms.
+
+        Parameters
+        ----------
+        joints : iterable of Joint
+            Base to tip; at least one.
+        base, tool : array_like, shape (4, 4), optional
+            Homogeneous transforms, m (default: identity).
+        name, source : str
+        configurations : mapping of str to array_like, shape (n,), optional
+            Named joint vectors, rad / m.
+        """
         joints = tuple(joints)
         if not joints:
             raise InputError("a chain needs at least one moving joint", key="joint")
@@ -169,7 +194,7 @@ class Chain(SerialArm):
         return np.array([j.params for j in self.links], dtype=np.float64)
 
     def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> Chain:
-        """The same chain with another placement table (n, 6), e.g. a calibrated one."""
+        """The same chain with another placement table, shape (n, 6) (m, rad), e.g. a calibrated one."""
         table = np.asarray(params, dtype=np.float64).reshape(self.n, 6)
         joints = [
             Joint(j.joint, tuple(row[:3]), tuple(row[3:]), j.axis, j.limits, j.name)

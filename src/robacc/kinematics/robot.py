@@ -42,11 +42,14 @@ __all__ = [
     "links_from_mdh",
 ]
 
-#: The five link parameters, in column order within a link.
+#: tuple of str, length 5: the link parameters of thesis eq A.3, in the order of a link's columns of
+#: the error Jacobian (thesis eqs 2.62-2.66); d and a are lengths (m), theta, alpha and beta angles (rad).
 PARAMETERS: tuple[str, ...] = ("theta", "d", "a", "alpha", "beta")
-#: The six end-effector error components, in row order of the error Jacobian.
+#: tuple of str, length 6: the end-effector error components in the base frame, in the row order of
+#: the error Jacobian: the position error dP = [dX, dY, dZ] (m) and the differential rotation
+#: delta = [deltaX, deltaY, deltaZ] (rad) of thesis eqs 2.58-2.61.
 COMPONENTS: tuple[str, ...] = ("dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ")
-#: Which parameters are lengths (the others are angles).
+#: frozenset of str: the link parameters that are lengths (m); the others are angles (rad).
 LENGTH_PARAMETERS = frozenset({"d", "a"})
 
 JointType = Literal["revolute", "prismatic"]
@@ -55,23 +58,36 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Link:
-    """One link in the five-parameter form, SI units and radians.
+    """One link in the five-parameter form of thesis Appendix A, SI units and radians.
+
+    Its transform is A = Rot(z, theta) Trans(z, d) Trans(x, a) Rot(x, alpha) Rot(y, beta) (eq A.3): the
+    standard Denavit-Hartenberg link with the extra rotation beta about y, which keeps the model
+    proportional where consecutive joint axes are parallel (Hayati; Veitschegger & Wu).
 
     Parameters
     ----------
     joint : {"revolute", "prismatic"}
-        A revolute joint adds q to ``theta``, a prismatic one adds q to ``d``.
+        A revolute joint adds its variable q to ``theta``, a prismatic one adds q to ``d``.
     theta, alpha, beta : float
         Nominal angles, rad.
     d, a : float
         Nominal offsets, m.
-    limits : (float, float), optional
-        Joint range (rad for revolute, m for prismatic).
+    limits : tuple of float, shape (2,), optional
+        Joint range [lo, hi]: rad for a revolute joint, m for a prismatic one.
+
+    Raises
+    ------
+    InputError
+        For an unknown joint type, a parameter that is not a finite number, or limits without lo < hi.
 
     Examples
     --------
-    >>> Link(a=0.4318).a
-    0.4318
+    The PUMA 560's second link (a2 = 431.8 mm):
+
+    >>> import robacc
+    >>> link = robacc.Link(a=0.4318, limits=(-0.785, 3.927))
+    >>> link.params  # (theta, d, a, alpha, beta): rad, m, m, rad, rad
+    (0.0, 0.0, 0.4318, 0.0, 0.0)
     """
 
     joint: JointType = "revolute"
@@ -105,7 +121,7 @@ class Link:
 
     @property
     def params(self) -> tuple[float, float, float, float, float]:
-        """(theta, d, a, alpha, beta)."""
+        """(theta, d, a, alpha, beta): rad, m, m, rad, rad."""
         return (self.theta, self.d, self.a, self.alpha, self.beta)
 
 
@@ -258,18 +274,45 @@ def _rebuild(cls: type, state: dict[str, Any]) -> Any:
 
 @dataclass(frozen=True, eq=False)
 class Robot(SerialArm):
-    """An immutable serial arm: links base to tip, with base and tool transforms.
+    """An immutable serial arm in the five-parameter link form: links base to tip, with base and tool
+    transforms.
+
+    The tool pose is T(q) = base A_1(q_1) ... A_N(q_N) tool, each A_n the link transform of thesis
+    eq A.3 (:class:`Link`). For small parameter errors e (5N of them, link-major) the pose error is
+    linear, [dP; delta] = J_e(q) e, with J_e the error Jacobian of thesis chapter 2 (eqs 2.60-2.74,
+    :meth:`error_jacobian`).
 
     Build one with :meth:`Robot.from_links`, :func:`robacc.load_robot` or :func:`robacc.models.get`.
 
     Attributes
     ----------
-    links : tuple of Link
-    base, tool : array, shape (4, 4)
+    links : tuple of Link, length n
+    base, tool : ndarray, shape (4, 4)
+        Homogeneous transforms (translations in m): base frame to the frame of link 0, and the last
+        link's frame to the tool frame.
     name, source : str
-        A name and where the numbers come from.
-    configurations : mapping of str to array, shape (n,)
-        Named configurations from the source (``zero``, ``ready``, ...), rad / m.
+        A name, and where the numbers come from.
+    configurations : mapping of str to ndarray, shape (n,)
+        Named configurations from the source (``zero``, ``ready``, ...): rad for revolute joints, m
+        for prismatic ones.
+    n : int
+        Number of joints (= links).
+    params : ndarray, shape (n, 5)
+        The nominal link table [theta, d, a, alpha, beta] per link, rad and m.
+    limits : ndarray, shape (n, 2)
+        Joint ranges, rad / m.
+
+    Examples
+    --------
+    A planar arm of two links, 0.5 m and 0.3 m:
+
+    >>> import numpy as np, robacc
+    >>> arm = robacc.Robot.from_links([robacc.Link(a=0.5), robacc.Link(a=0.3)])
+    >>> T = arm.fkine(np.radians([30.0, 60.0]))  # q : shape (n,), rad -> T : shape (4, 4), m
+    >>> T[:3, 3].round(4).tolist()
+    [0.433, 0.55, 0.0]
+    >>> arm.error_jacobian(np.zeros((7, 2))).shape  # batch dimensions first: (..., 6, 5n)
+    (7, 6, 10)
     """
 
     links: tuple[Link, ...]
@@ -290,7 +333,18 @@ class Robot(SerialArm):
         source: str = "",
         configurations: Mapping[str, ArrayLike] | None = None,
     ) -> Robot:
-        """A robot from its links (base to tip) and optional 4x4 base and tool transforms.
+        """A robot from its links (base to tip) and optional base and tool transforms.
+
+        Parameters
+        ----------
+        links : iterable of Link
+            Base to tip; at least one.
+        base, tool : array_like, shape (4, 4), optional
+            Homogeneous transforms, m (default: identity).
+        name, source : str
+            A name, and where the numbers come from.
+        configurations : mapping of str to array_like, shape (n,), optional
+            Named joint vectors, rad / m.
 
         Examples
         --------
@@ -344,9 +398,14 @@ class Robot(SerialArm):
     def error_jacobian(self, q: ArrayLike, params: ArrayLike | None = None) -> FloatArray:
         """The error Jacobian J_e(q) of thesis eqs 2.60-2.74, computed analytically.
 
+        Column k holds the first-order pose error of a unit error in parameter k: the differential
+        rotation delta and the translation dP = delta x P + d of the tool point P (eq 2.58), in the
+        base frame.
+
         Parameters
         ----------
         q : array_like, shape (..., n)
+            Joint values, rad (revolute) or m (prismatic).
         params : array_like, shape (..., n, 5), optional
             Link tables to linearize about (default: nominal).
 
@@ -370,7 +429,7 @@ class Robot(SerialArm):
         return out.reshape((*batch, 6, 5 * self.n))
 
     def with_params(self, params: ArrayLike, *, name: str | None = None, source: str | None = None) -> Robot:
-        """The same arm with another nominal link table (n, 5), e.g. a calibrated one."""
+        """The same arm with another nominal link table, shape (n, 5) (rad, m), e.g. a calibrated one."""
         table = np.asarray(params, dtype=np.float64).reshape(self.n, 5)
         links = [
             Link(

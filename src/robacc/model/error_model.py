@@ -41,7 +41,8 @@ def parameter_label(k: int, names: tuple[str, ...] = PARAMETERS) -> str:
 
 @dataclass(frozen=True)
 class Region:
-    """[lo, hi) of the selector (rad) and the distribution that holds there."""
+    """One sub-workvolume of a :class:`Regions` error: [lo, hi) of the selector (rad) and the
+    distribution that holds there."""
 
     lo: float
     hi: float
@@ -52,7 +53,10 @@ class Region:
 class Regions:
     """A configuration-dependent error: region i holds where lo_i <= wrap(sum q[by]) < hi_i.
 
-    ``by`` holds 0-based joint indices. Regions must not overlap.
+    The thesis' model of gravity, compliance and backlash (3.2, 4.2): within each sub-workvolume the
+    error has one distribution, and over a random configuration the answer sums over the
+    sub-workvolumes (eq 3.34). ``by`` holds 0-based joint indices; the selector is wrapped into
+    [-pi, pi) rad. Regions must not overlap.
 
     Examples
     --------
@@ -81,6 +85,7 @@ class Regions:
                 )
 
     def label(self) -> str:
+        """``q1 + q2`` for ``by = (0, 1)``."""
         return " + ".join(f"q{j + 1}" for j in self.by)
 
     def select(self, q: ArrayLike) -> IntArray:
@@ -120,6 +125,7 @@ class Regions:
         return None
 
     def choices(self) -> list[Distribution]:
+        """The regions' distributions, in the order of ``regions``."""
         return [r.dist for r in self.regions]
 
 
@@ -129,15 +135,38 @@ Entry = Distribution | Regions
 class ErrorModel:
     """The distribution of each of the 5N parameter errors (default: exactly zero).
 
+    The input of the thesis' stochastic model (chapter 3): independent errors e_k, each of any
+    family (:mod:`robacc.distributions`), or one per sub-workvolume (:class:`Regions`, thesis 3.2 and
+    eq 3.34). Errors are in SI units: m for d and a, rad for theta, alpha and beta.
+
     Parameters
     ----------
     n : int
         Number of links.
     entries : mapping of int to Distribution or Regions
-        Parameter index k (see :func:`parameter_index`) to its error distribution.
+        Parameter index k (see :func:`parameter_index`; link-major, k = 5 (link - 1) + position in
+        :data:`robacc.PARAMETERS`) to its error distribution.
     names : tuple of str
         One joint's parameter names (``arm.parameters``): the five link parameters by default, the six
         placement parameters for a :class:`robacc.kinematics.Chain`.
+
+    Attributes
+    ----------
+    n, size : int
+        Links, and parameters in all (len(names) * n): the length of the error vector e.
+    entries : dict of int to Distribution or Regions
+        The nonzero errors, by ascending index.
+
+    Examples
+    --------
+    >>> import numpy as np, robacc
+    >>> from robacc.distributions import Normal, Uniform
+    >>> em = robacc.ErrorModel.from_names(2, {"theta2": Uniform(-1e-3, 1e-3), "a1": Normal(sigma=1e-4)})
+    >>> em.active, em.label(5)
+    ([2, 5], 'theta2')
+    >>> v = em.variances(np.zeros((4, 2)))  # q : shape (..., n) -> shape (..., size): m^2, rad^2
+    >>> v.shape, float(v[0, 5]) == (2e-3) ** 2 / 12
+    ((4, 10), True)
     """
 
     def __init__(self, n: int, entries: Mapping[int, Entry], names: tuple[str, ...] = PARAMETERS) -> None:
@@ -153,7 +182,7 @@ class ErrorModel:
     def from_names(
         cls, n: int, named: Mapping[str, Entry], names: tuple[str, ...] = PARAMETERS
     ) -> ErrorModel:
-        """From labels like ``{"theta2": Beta(...), "d1": Normal(...)}``."""
+        """From labels like ``{"theta2": Beta(...), "d1": Normal(...)}`` (name and 1-based link)."""
         entries = {}
         for label, entry in named.items():
             name, link = label.rstrip("0123456789"), label[len(label.rstrip("0123456789")) :]
@@ -179,6 +208,7 @@ class ErrorModel:
 
     @property
     def configuration_dependent(self) -> bool:
+        """Whether any error depends on the configuration (a :class:`Regions` entry)."""
         return any(isinstance(e, Regions) for e in self.entries.values())
 
     def choices(self, k: int) -> list[Distribution]:
@@ -210,7 +240,7 @@ class ErrorModel:
         return self._per_configuration(q, "var")
 
     def sample(self, q: ArrayLike, rng: np.random.Generator) -> FloatArray:
-        """One draw of all errors for each configuration q (M, n), shape (M, size).
+        """One draw of all errors for each configuration q, shape (M, n): shape (M, size), m and rad.
 
         Laid out parameter by parameter (a Fortran-ordered array: each parameter's M draws are
         contiguous), so that every distribution fills its own row in place

@@ -19,7 +19,17 @@ DEFAULT_QUANTILES: tuple[float, ...] = (0.00135, 0.5, 0.99865)
 
 @dataclass(frozen=True)
 class Output:
-    """What to report: components, quantile levels, and the envelope radius (m) if asked for."""
+    """What to report: the ``[output]`` table of a study file, SI inside.
+
+    Attributes
+    ----------
+    components : tuple of str
+        Which of :data:`robacc.COMPONENTS` (default: all six).
+    quantiles : tuple of float
+        Quantile levels in (0, 1) (default 0.00135, 0.5, 0.99865: the 3-sigma band of a normal).
+    envelope : float, optional
+        The radius r (m) of P(|dP| <= r), |dP| the length of the position error; None for none.
+    """
 
     components: tuple[str, ...] = COMPONENTS
     quantiles: tuple[float, ...] = DEFAULT_QUANTILES
@@ -28,7 +38,38 @@ class Output:
 
 @dataclass(frozen=True)
 class Study:
-    """One accuracy analysis: robot, workspace, error model and output, SI inside."""
+    """One accuracy analysis, as data: the robot, where it works, how its parameters can be wrong, and
+    what to report; SI units (m, rad) inside.
+
+    The question is thesis chapter 3's: the distribution of the end-effector error
+    y = J_e(q) e (eq 3.1, first order) when the parameter errors e have the distributions of
+    ``errors`` and the configuration q is fixed or random over ``workspace`` (the mixture of eq 3.34).
+    :func:`robacc.load_study` reads one from a study file, :func:`robacc.propagate` answers it.
+
+    Attributes
+    ----------
+    robot : Robot or Chain
+    workspace : Workspace
+    errors : ErrorModel
+        One entry per nonzero parameter error, for ``robot``'s 5n (a chain's 6n) parameters.
+    output : Output
+    units : Units
+        The units the study file was written in, which reports and the command line use.
+    path : Path, optional
+        The study file, if it came from one.
+
+    Examples
+    --------
+    >>> import robacc
+    >>> from robacc.distributions import Normal
+    >>> arm = robacc.models.get("thesis2dof")
+    >>> errors = robacc.ErrorModel.from_names(arm.n, {"theta1": Normal(sigma=1e-3), "theta2": Normal(sigma=1e-3)})
+    >>> study = robacc.Study(arm, robacc.Workspace.fixed([0.0, 0.0]), errors)
+    >>> study.errors.active, study.output.components[:3]
+    ([0, 5], ('dX', 'dY', 'dZ'))
+    >>> print(study.describe().splitlines()[1])
+    configuration: q = [0, 0]
+    """
 
     robot: SerialArm
     workspace: Workspace

@@ -38,30 +38,50 @@ def selector(q: ArrayLike, joints: tuple[int, ...]) -> FloatArray:
 
 @dataclass(frozen=True)
 class Restriction:
-    """Keep configurations with lo <= wrap(sum q[joints]) < hi (rad; joints 0-based)."""
+    """Keep configurations with lo <= wrap(sum q[joints]) < hi (rad; joints 0-based): a sub-workvolume
+    chosen by a joint angle or by the absolute angle of a link in a vertical plane (thesis 4.2)."""
 
     joints: tuple[int, ...]
     lo: float
     hi: float
 
     def holds(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each configuration q, shape (..., n), satisfies it: shape (...)."""
         s = selector(q, self.joints)
         return (s >= self.lo) & (s < self.hi)
 
     def label(self) -> str:
+        """``q1 + q2`` for joints (0, 1)."""
         return " + ".join(f"q{j + 1}" for j in self.joints)
 
 
 @dataclass(frozen=True)
 class Workspace:
-    """A fixed configuration ``q`` (shape (n,)), or a box ``ranges`` (shape (n, 2)) with restrictions.
+    """Where the arm works: one fixed configuration, or a random one uniform over a restricted box.
+
+    Over a random configuration the answer is the mixture of the fixed-configuration answers,
+    weighted by the configuration's uniform density (thesis eq 3.34); restrictions select a
+    sub-workvolume (thesis 3.3, 4.2). Build one with :meth:`fixed` or :meth:`box`.
+
+    Attributes
+    ----------
+    q : ndarray, shape (n,), optional
+        The fixed configuration, rad (revolute) / m (prismatic); None for a random one.
+    ranges : ndarray, shape (n, 2), optional
+        [lo, hi] of each joint, rad / m; None for a fixed configuration.
+    restrictions : tuple of Restriction
+        Conditions lo <= wrap(q_i + q_j + ...) < hi that all hold.
 
     Examples
     --------
-    >>> ws = Workspace.box([[-np.pi / 2, np.pi / 2]] * 2, [Restriction((0, 1), 0.0, 0.26)])
-    >>> q = ws.sample(np.random.default_rng(0), 1000)
-    >>> bool(np.all(ws.contains(q)))
-    True
+    >>> import numpy as np, robacc
+    >>> from robacc.model import Restriction
+    >>> ws = robacc.Workspace.box([[-np.pi / 2, np.pi / 2]] * 2, [Restriction((0, 1), 0.0, 0.26)])
+    >>> q = ws.sample(np.random.default_rng(0), 1000)  # shape (1000, 2), rad
+    >>> bool(np.all(ws.contains(q))), ws.is_fixed
+    (True, False)
+    >>> robacc.Workspace.fixed([0.0, np.pi / 4]).n
+    2
     """
 
     q: FloatArray | None = None
@@ -70,6 +90,7 @@ class Workspace:
 
     @classmethod
     def fixed(cls, q: ArrayLike) -> Workspace:
+        """One configuration q, array_like of shape (n,): rad / m."""
         arr = np.array(q, dtype=np.float64)
         arr.setflags(write=False)
         return cls(q=arr)
@@ -78,6 +99,8 @@ class Workspace:
     def box(
         cls, ranges: ArrayLike, restrictions: tuple[Restriction, ...] | list[Restriction] = ()
     ) -> Workspace:
+        """A configuration uniform over the box ``ranges`` (array_like, shape (n, 2): [lo, hi] per joint,
+        rad / m), restricted by every one of ``restrictions``."""
         arr = np.array(ranges, dtype=np.float64)
         if arr.ndim != 2 or arr.shape[1] != 2 or not np.all(arr[:, 0] <= arr[:, 1]):
             raise InputError("ranges must be [[lo, hi], ...] with lo <= hi", key="configuration.ranges")
@@ -86,10 +109,12 @@ class Workspace:
 
     @property
     def is_fixed(self) -> bool:
+        """True for one fixed configuration."""
         return self.q is not None
 
     @property
     def n(self) -> int:
+        """Number of joints."""
         return int(self.q.shape[0]) if self.q is not None else int(self.ranges.shape[0])  # type: ignore[union-attr]
 
     def contains(self, q: ArrayLike) -> NDArray[np.bool_]:

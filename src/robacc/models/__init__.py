@@ -1,12 +1,18 @@
 """Built-in robot models, stored as robot files (TOML) beside this module, each citing its source.
 
+Each is a :class:`robacc.Robot` in the five-parameter link form (thesis eq A.3), lengths in m and
+angles in rad, with the source's named configurations; ``robacc models`` lists them and
+``robacc show NAME`` prints one's table. ``thesis1dof``, ``thesis2dof`` and ``thesis3dof`` are the
+arms of the thesis' chapters 4-6.
+
 Examples
 --------
->>> from robacc import models
->>> "puma560" in models.names()
+>>> import robacc
+>>> "puma560" in robacc.models.names()
 True
->>> models.get("thesis2dof").n
-2
+>>> arm = robacc.models.get("thesis2dof")
+>>> arm.n, arm.params[:, 2].tolist()  # two links, a = 1 m each
+(2, [1.0, 1.0])
 """
 
 from __future__ import annotations
@@ -25,7 +31,10 @@ def names() -> list[str]:
 
 
 def get(name: str) -> SerialArm:
-    """The built-in model ``name`` (see :func:`names`); raises KeyError for an unknown one."""
+    """The built-in model ``name`` (see :func:`names`), m and rad; raises KeyError for an unknown one.
+
+    One object per name: the models are immutable, so every caller may share it.
+    """
     return builtin_robot(name)
 
 

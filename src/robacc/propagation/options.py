@@ -108,6 +108,14 @@ class Exact(_Quadrature):
         Tolerance of the frequency series (default 1e-10 at a fixed pose, 1e-7 over a mixture).
     twin : bool
         Also compute the Gaussian twin (``result.twin``) for comparison.
+
+    Examples
+    --------
+    >>> import robacc
+    >>> study = robacc.load_study(robacc.demo_study())
+    >>> result = robacc.propagate(study, robacc.Exact(points=201, twin=False))
+    >>> result["dX"].x.shape, result.twin is None
+    ((201,), True)
     """
 
     name: ClassVar[str] = "exact"
@@ -128,6 +136,16 @@ class Gaussian(_Quadrature):
     Parameters
     ----------
     {quadrature}
+
+    Examples
+    --------
+    At a fixed pose the Gaussian answer is the normal N(J mu, J Sigma J^T):
+
+    >>> import robacc
+    >>> study = robacc.load_study(robacc.demo_study())
+    >>> g = robacc.propagate(study, robacc.Gaussian())
+    >>> round(g["dX"].std, 12) == round(g.info["covariance"][0][0] ** 0.5, 12)  # m
+    True
     """
 
     name: ClassVar[str] = "gaussian"
@@ -157,6 +175,16 @@ class MonteCarlo(Method):
         Keep every finished chunk, for a resumed run.
     chunk_blocks : int, optional
         Blocks of 65,536 samples per chunk (default 16 when chunked); does not change the numbers.
+
+    Examples
+    --------
+    >>> import robacc
+    >>> study = robacc.load_study(robacc.demo_study())
+    >>> mc = robacc.propagate(study, robacc.MonteCarlo(samples=100_000, seed=1))
+    >>> exact = robacc.propagate(study, robacc.Exact(twin=False))
+    >>> se = mc["dX"].error["standard_error"]["mean"]  # m
+    >>> bool(abs(mc["dX"].mean - exact["dX"].mean) < 5 * se)  # nonlinear vs first order
+    True
     """
 
     name: ClassVar[str] = "montecarlo"

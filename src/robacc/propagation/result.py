@@ -1,4 +1,5 @@
-"""Results of propagation: per component a density on a grid with its cdf, quantiles and moments.
+"""Results of propagation: per component a density on a grid with its cdf, quantiles and moments,
+and the envelope probability P(|dP| <= r).
 
 Units are SI (m, rad) inside; :meth:`Result.summary` converts to the study's units.
 """
@@ -23,7 +24,8 @@ __all__ = ["ComponentResult", "Envelope", "Result"]
 
 @dataclass(frozen=True)
 class ComponentResult:
-    """The distribution of one end-effector error component.
+    """The distribution of one end-effector error component y_c = sum_k J_ck(q) e_k (thesis eq 3.1;
+    over a random configuration the mixture of eq 3.34).
 
     Attributes
     ----------
@@ -41,7 +43,19 @@ class ComponentResult:
         The cdf at the edges of a fine internal lattice, from which :meth:`cdf` and :meth:`ppf`
         interpolate.
     error : dict
-        The method's own error estimates (see the method's documentation), absolute, SI units.
+        The method's own error estimates (docs/method.md), absolute, SI units; for Monte Carlo,
+        ``error["standard_error"]`` holds the standard errors of the mean, std, skewness and kurtosis
+        and the sample count.
+
+    Examples
+    --------
+    >>> import robacc
+    >>> from robacc.distributions import Uniform
+    >>> arm = robacc.models.get("thesis1dof")
+    >>> errors = robacc.ErrorModel.from_names(1, {"a1": Uniform(-1e-3, 1e-3)})
+    >>> dx = robacc.propagate(robacc.Study(arm, robacc.Workspace.fixed([0.0]), errors))["dX"]
+    >>> float(dx.cdf(0.0)), round(float(dx.ppf(0.99865)) * 1e3, 6)  # a uniform on [-1, 1] mm
+    (0.5, 0.9973)
     """
 
     name: str
@@ -57,6 +71,7 @@ class ComponentResult:
 
     @property
     def dx(self) -> float:
+        """The grid spacing of ``x``, m or rad."""
         return float(self.x[1] - self.x[0]) if self.x.size > 1 else 0.0
 
     @cached_property
@@ -94,6 +109,7 @@ class ComponentResult:
         return np.asarray(self._ppf_interp(np.clip(pa, c[0], c[-1])))
 
     def quantiles(self, ps: ArrayLike) -> dict[float, float]:
+        """``{p: ppf(p)}`` for the levels ``ps``."""
         ps = np.atleast_1d(np.asarray(ps, dtype=float))
         return {float(p): float(v) for p, v in zip(ps, self.ppf(ps), strict=True)}
 
@@ -124,7 +140,21 @@ class ComponentResult:
 
 @dataclass(frozen=True)
 class Envelope:
-    """P(|dP| <= radius), |dP| the length of the position error; ``error`` its estimated error."""
+    """P(|dP| <= radius), |dP| the length of the position error [dX, dY, dZ]: the joint 3D
+    distribution, not a product of the components'.
+
+    Attributes
+    ----------
+    radius : float
+        r, m.
+    probability : float
+    error : float
+        Its estimated error: a rigorous truncation bound, or the last change of the series
+        (docs/method.md).
+    standard_error : float, optional
+        Where the probability was sampled (Monte Carlo, or the exact method over many configuration
+        nodes): the binomial standard error; None otherwise.
+    """
 
     radius: float
     probability: float
@@ -134,7 +164,45 @@ class Envelope:
 
 @dataclass(frozen=True)
 class Result:
-    """The answer of one propagation method for a study."""
+    """The answer of one propagation method for a study: what :func:`robacc.propagate` returns.
+
+    For each requested component, the distribution of the end-effector error y_c = sum_k J_ck(q) e_k
+    (thesis eq 3.1, first order; Monte Carlo: the exact pose error of the nonlinear kinematics), at a
+    fixed configuration or mixed over a random one (eq 3.34). SI units inside (m, rad); ``result[c]``
+    is component c's :class:`ComponentResult`.
+
+    Attributes
+    ----------
+    method : {"exact", "gaussian", "montecarlo"}
+    components : dict of str to ComponentResult
+        By component name (:data:`robacc.COMPONENTS`), in the requested order.
+    envelope : Envelope, optional
+        P(|dP| <= r) where the study asks for it (``[output] envelope``).
+    units : Units
+        The study's units, used by :meth:`summary` only.
+    quantile_levels : tuple of float
+        The levels :meth:`summary` reports.
+    info : dict
+        Method-dependent figures: ``seconds``, and for the exact method ``rule`` and ``nodes`` (the
+        configuration rule), and at a fixed pose ``mean`` (shape (6,)), ``covariance`` (shape (6, 6))
+        and ``ellipsoid`` of the first-order model, SI units.
+    twin : Result, optional
+        The Gaussian twin (every error a normal of the same mean and variance; Wu 1984), which the
+        exact method computes for comparison (:meth:`comparison`).
+
+    Examples
+    --------
+    >>> import robacc
+    >>> from robacc.distributions import Uniform
+    >>> arm = robacc.models.get("thesis1dof")  # one link, a1 = 1 m
+    >>> errors = robacc.ErrorModel.from_names(1, {"a1": Uniform(-1e-3, 1e-3)})
+    >>> result = robacc.propagate(robacc.Study(arm, robacc.Workspace.fixed([0.0]), errors))
+    >>> exact, gauss = result["dX"].ppf(0.99865), result.twin["dX"].ppf(0.99865)  # dX = da1, m
+    >>> round(float(exact) * 1e3, 4), round(float(gauss) * 1e3, 4)  # mm: the uniform's edge, and 3 std
+    (0.9973, 1.732)
+    >>> result.summary()["components"]["dX"]["quantiles"]["0.99865"] == float(exact)  # study units: m
+    True
+    """
 
     method: str
     components: dict[str, ComponentResult]
@@ -145,6 +213,7 @@ class Result:
     twin: Result | None = None
 
     def __getitem__(self, name: str) -> ComponentResult:
+        """The result of component ``name`` ("dX", ...)."""
         return self.components[name]
 
     def summary(self) -> dict[str, Any]:
