@@ -29,7 +29,9 @@ a = { dist = "empirical", file = "err.csv", column = "err" }
 def test_a_byte_order_mark_is_not_part_of_the_first_column_name(tmp_path):
     """Excel's "CSV UTF-8" starts with U+FEFF: the study's empirical column and the CSV reader find "err"."""
     values = np.random.default_rng(0).normal(0, 0.01, 40)
-    (tmp_path / "err.csv").write_text("\ufefferr\n" + "\n".join(repr(float(v)) for v in values) + "\n", encoding="utf-8")
+    (tmp_path / "err.csv").write_text(
+        "\ufefferr\n" + "\n".join(repr(float(v)) for v in values) + "\n", encoding="utf-8"
+    )
     (tmp_path / "study.toml").write_text("\ufeff" + STUDY, encoding="utf-8")
     study = load_study(tmp_path / "study.toml")
     assert study.errors is not None
