@@ -20,7 +20,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/robacc demo --out $(DEMO_OUT)
 
-# Debian's chromium for the browser test of report.html (tests/test_report_html.py); where it cannot
+# Debian's chromium for the browser test of report.html (tests/report/test_html.py); where it cannot
 # be installed (not root, no apt) that one test is skipped and says so.
 browser:
 	@command -v chromium >/dev/null 2>&1 || { [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \

@@ -201,10 +201,6 @@ class Distribution(ABC):
                 break
         return b
 
-    def scaled_cf(self, w: ArrayLike, scale: ArrayLike) -> ComplexArray:
-        """cf(scale * w): the characteristic function of scale * X (used by propagation)."""
-        return self.cf(np.multiply(scale, w))
-
 
 #: Every family by name, read-only (``REGISTRY["normal"] is Normal``): what a study file's
 #: ``dist = "normal"`` looks up. A class statement ``class X(Distribution, family="x")`` adds one.

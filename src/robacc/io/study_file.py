@@ -1,6 +1,6 @@
 """Study files (TOML): the robot, where it works, how its parameters can be wrong, what to report.
 
-:func:`load_study` implements ``shared/spec/study-format.md`` in full; ``docs/study-format.md`` repeats
+:func:`load_study` implements the study-file specification in full; ``docs/study-format.md`` repeats
 it with this project's extensions (marked there): ``q = "name"`` for a robot's named configuration,
 the ``tabulated`` family, an ``empirical`` ``bandwidth``, and robot-file metadata.
 
