@@ -266,3 +266,52 @@ def test_a_signal_during_a_write_waits_for_the_write(tmp_path):
     finally:
         signal.signal(signal.SIGTERM, previous)
     assert store.finished() == {0, 1}
+
+
+def _forge(path: Path, **changes: object) -> None:
+    """Rewrite the stored chunk at ``path`` with some arrays changed (as someone editing the folder might)."""
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    arrays.update(changes)  # type: ignore[arg-type]
+    np.savez(path.with_suffix(""), **arrays)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("damage", ["stray file", "forged size", "repeated start", "truncated", "inflates"])
+def test_planted_or_damaged_chunks_are_computed_again(tmp_path, damage):
+    """issue 16, item 4: a stray chunk-abc.npz crashed the run, a forged ``size`` gave summary.json
+    1,000,000,934,464 samples for 1,000,000, a repeated ``start`` passed as complete with fewer samples.
+    Now a chunk that is not this run's is recomputed with a warning, and the numbers are those of a fresh
+    run, bit for bit."""
+    from robacc.jobs import ChunkWarning
+    from robacc.propagation import MonteCarlo
+
+    study = load_study(DEMO)
+    identity = {"job": "montecarlo", "case": 1}
+    options = {"samples": 150_000, "seed": 7, "chunk_blocks": 1}  # three blocks, one chunk each
+    reference = propagate(
+        study, MonteCarlo(**options, store=ChunkStore(tmp_path, "montecarlo", identity, resume=False))
+    )
+    folder = tmp_path / PARTIAL / "montecarlo"
+    chunk = folder / "chunk-000001.npz"
+    if damage == "stray file":
+        (folder / "chunk-abc.npz").write_bytes(b"not a chunk")
+    elif damage == "forged size":
+        with np.load(chunk) as data:
+            _forge(chunk, size=data["size"] * 1_000_000)
+    elif damage == "repeated start":
+        (folder / "chunk-000002.npz").write_bytes((folder / "chunk-000000.npz").read_bytes())
+    elif damage == "truncated":
+        chunk.write_bytes(chunk.read_bytes()[:100])
+    else:  # an archive whose members claim more than MAX_CHUNK_BYTES
+        import zipfile
+
+        with zipfile.ZipFile(chunk, "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("counts.npy", b"\0" * (257 * 2**20))
+    store = ChunkStore(tmp_path, "montecarlo", identity, resume=True)
+    if damage == "stray file":
+        again = propagate(study, MonteCarlo(**options, store=store))
+    else:
+        with pytest.warns(ChunkWarning, match="computed again"):
+            again = propagate(study, MonteCarlo(**options, store=store))
+    assert again.info["samples"] == 150_000
+    assert _mc_numbers(again) == _mc_numbers(reference)

@@ -23,7 +23,9 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
+import warnings
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -34,7 +36,7 @@ import numpy as np
 from robacc._files import interrupts_deferred, write_atomic
 from robacc.exceptions import InputError
 
-__all__ = ["PARTIAL", "Arrays", "ChunkStore", "fingerprint", "run_chunks"]
+__all__ = ["MAX_CHUNK_BYTES", "PARTIAL", "Arrays", "ChunkStore", "ChunkWarning", "fingerprint", "run_chunks"]
 
 #: The folder (inside an output folder) that holds the finished chunks of unfinished jobs.
 PARTIAL = ".robacc-partial"
@@ -55,6 +57,16 @@ def fingerprint(study: Any) -> str:
     h.update(study.describe().encode())
     h.update(repr(study.output).encode())
     return h.hexdigest()
+
+
+#: the names :meth:`ChunkStore.save` gives its files
+_CHUNK_NAME = re.compile(r"chunk-(\d{6})\.npz")
+#: the most a stored chunk may inflate to (a Monte Carlo chunk of six components is about 2 MB)
+MAX_CHUNK_BYTES = 256 * 2**20
+
+
+class ChunkWarning(UserWarning):
+    """A stored chunk of a resumed run was damaged or not this run's, and was computed again."""
 
 
 class ChunkStore:
@@ -106,8 +118,9 @@ class ChunkStore:
         return self.dir / f"chunk-{i:06d}.npz"
 
     def finished(self) -> set[int]:
-        """Indices of the chunks already saved."""
-        return {int(p.stem.split("-")[1]) for p in self.dir.glob("chunk-*.npz")}
+        """Indices of the chunks already saved (files named as :meth:`save` names them; anything else
+        in the folder, ``chunk-abc.npz`` say, is not a chunk)."""
+        return {int(m.group(1)) for p in self.dir.iterdir() if (m := _CHUNK_NAME.fullmatch(p.name))}
 
     def save(self, i: int, arrays: Arrays) -> None:
         """Write chunk i atomically (:func:`robacc._files.write_atomic`): an ``.npz`` (what
@@ -125,9 +138,20 @@ class ChunkStore:
                     np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
         write_atomic(self._path(i), buffer.getvalue())
 
-    def load(self, i: int) -> Arrays:
-        with np.load(self._path(i), allow_pickle=False) as data:  # never unpickle what is on disk
-            return {k: data[k] for k in data.files}
+    def load(self, i: int) -> Arrays | None:
+        """Chunk i as saved, or None where the file is not a chunk robacc could have written: not a
+        regular file, not a zip of .npy arrays, or one that would inflate beyond :data:`MAX_CHUNK_BYTES`."""
+        path = self._path(i)
+        try:
+            if path.is_symlink() or not path.is_file():
+                return None
+            with zipfile.ZipFile(path) as archive:
+                if sum(z.file_size for z in archive.infolist()) > MAX_CHUNK_BYTES:
+                    return None
+            with np.load(path, allow_pickle=False) as data:  # never unpickle what is on disk
+                return {k: data[k] for k in data.files}
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            return None
 
     def remove(self) -> None:
         """Delete the job's chunks (after its results are written)."""
@@ -194,16 +218,32 @@ def run_chunks(
     store: ChunkStore | None = None,
     scheduler: Any = None,
     progress: Callable[[int], None] | None = None,
+    check: Callable[[int, Arrays], str | None] | None = None,
 ) -> None:
     """Compute ``func(chunks[i])`` for every i (or read it from ``store``) and pass it to
     ``on_result(i, arrays)``, in any order; ``progress(i)`` after each chunk. ``func`` must be
-    picklable (a module-level function or a partial of one) to run on Dask."""
-    done = store.finished() if store is not None else set()
-    for i in sorted(done):
-        if i < len(chunks):
-            on_result(i, store.load(i))  # type: ignore[union-attr]
-            if progress is not None:
-                progress(i)
+    picklable (a module-level function or a partial of one) to run on Dask.
+
+    A stored chunk is used only if it loads and ``check(i, arrays)`` finds nothing wrong with it
+    (None; else the reason): a damaged or planted one is computed again, with a :class:`ChunkWarning`."""
+    done: set[int] = set()
+    for i in sorted(store.finished() if store is not None else ()):
+        if i >= len(chunks):
+            continue
+        arrays = store.load(i)  # type: ignore[union-attr]
+        reason = "unreadable" if arrays is None else (check(i, arrays) if check is not None else None)
+        if reason is not None:
+            warnings.warn(
+                f"{store._path(i)}: not a chunk of this run ({reason}); computed again",  # type: ignore[union-attr]
+                ChunkWarning,
+                stacklevel=2,
+            )
+            continue
+        assert arrays is not None
+        on_result(i, arrays)
+        done.add(i)
+        if progress is not None:
+            progress(i)
     todo = [i for i in range(len(chunks)) if i not in done]
 
     def finish(i: int, arrays: Arrays) -> None:

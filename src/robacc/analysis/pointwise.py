@@ -109,6 +109,32 @@ def figures_at(task: RowsTask) -> dict[str, np.ndarray]:
 CHUNK_ROWS = 8
 
 
+def _chunk_problem(task: RowsTask, arrays: dict[str, np.ndarray]) -> str | None:
+    """What is wrong with ``arrays`` as :func:`figures_at`' answer for ``task`` (None if nothing): one
+    float per configuration under each figure's key, finite (the envelope NaN where none is asked for),
+    spreads non-negative and probabilities in [0, 1]."""
+    m = task.q.shape[0]
+    keys = {
+        f"{f}/{c}" for f in ("mean", "std", *(f"q{lvl!r}" for lvl in task.levels)) for c in task.components
+    }
+    keys.add("envelope")
+    if set(arrays) != keys:
+        return f"arrays {sorted(arrays)[:4]}..., not this map's figures"
+    for key, a in arrays.items():
+        if a.shape != (m,) or not np.issubdtype(a.dtype, np.floating):
+            return f"{key} has shape {a.shape} and type {a.dtype}, expected ({m},) floats"
+        if key == "envelope" and task.envelope is None:
+            if not np.all(np.isnan(a)):
+                return "it has envelope probabilities this map did not ask for"
+        elif not np.all(np.isfinite(a)):
+            return f"{key} is not finite"
+    if task.envelope is not None and np.any((arrays["envelope"] < 0) | (arrays["envelope"] > 1)):
+        return "its envelope probabilities lie outside [0, 1]"
+    if any(np.any(arrays[f"std/{c}"] < 0) for c in task.components):
+        return "it has negative spreads"
+    return None
+
+
 def pointwise(
     study: Study,
     q: FloatArray,
@@ -166,6 +192,7 @@ def pointwise(
             store=store,
             scheduler=scheduler,
             progress=lambda i: update(tasks[i].q.shape[0]),
+            check=lambda i, arrays: _chunk_problem(tasks[i], arrays),
         )
     mean = {c: table[f"mean/{c}"] for c in comps}
     std = {c: table[f"std/{c}"] for c in comps}

@@ -32,6 +32,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from robacc.exceptions import InputError
 from robacc.kinematics import COMPONENTS, Robot, SerialArm, rotation_vectors
 from robacc.kinematics._kernels import pose_error_kernel
 from robacc.model import ErrorModel, Workspace
@@ -386,6 +387,40 @@ def tally_blocks(task: BlockTask, on_block: Callable[[int], None] | None = None)
     }
 
 
+def chunk_problem(task: BlockTask, arrays: dict[str, np.ndarray]) -> str | None:
+    """What is wrong with ``arrays`` as :func:`tally_blocks`' answer for ``task`` (None if nothing): the
+    keys, shapes and dtypes it writes, finite power sums, each block's sample count (BLOCK, the last
+    one cut to the run's total), counts that add up to the samples, and envelope counts within them."""
+    nb, nc = task.stop - task.start, len(task.rows)
+    layout = {
+        "start": ((), np.integer),
+        "sums": ((nb, nc, POWERS), np.floating),
+        "vmin": ((nb, nc), np.floating),
+        "vmax": ((nb, nc), np.floating),
+        "size": ((nb,), np.integer),
+        "inside": ((nb,), np.integer),
+        "counts": ((nc, BINS + 2), np.integer),
+    }
+    if set(arrays) != set(layout):
+        return f"arrays {sorted(arrays)}, expected {sorted(layout)}"
+    for key, (shape, kind) in layout.items():
+        a = arrays[key]
+        if a.shape != shape or not np.issubdtype(a.dtype, kind):
+            return f"{key} has shape {a.shape} and type {a.dtype}"
+    if int(arrays["start"]) != task.start:
+        return f"it starts at block {int(arrays['start'])}, not {task.start}"
+    expected = np.array([min(BLOCK, task.samples - b * BLOCK) for b in range(task.start, task.stop)])
+    if not np.array_equal(arrays["size"], expected):
+        return "its blocks' sample counts are not this run's"
+    if not np.all(np.isfinite(arrays["sums"])) or not np.all(arrays["vmin"] <= arrays["vmax"]):
+        return "its power sums or ranges are not finite"
+    if np.any(arrays["counts"] < 0) or np.any(arrays["counts"].sum(axis=1) != expected.sum()):
+        return "its histogram does not count its samples"
+    if np.any((arrays["inside"] < 0) | (arrays["inside"] > arrays["size"])):
+        return "its envelope counts exceed its samples"
+    return None
+
+
 class Tally:
     """The chunks' tallies merged: integer counts added, each block's power sums kept and added at the
     end with :func:`math.fsum` (correctly rounded, so the same in any order)."""
@@ -490,7 +525,13 @@ def propagate_montecarlo(
         store=store,
         scheduler=scheduler,
         progress=None if local else report,
+        check=lambda i, arrays: chunk_problem(tasks[i], arrays),
     )
+    if tally.samples != samples or len(tally.blocks) != nblocks:  # checked before anything is reported
+        raise InputError(
+            f"the chunks hold {tally.samples} samples in {len(tally.blocks)} blocks, not {samples} in {nblocks}",
+            key="--resume",
+        )
     acc = tally.accumulators()
     results = {c: a.result(c, points) for c, a in zip(components, acc, strict=True)}
     done = tally.samples
