@@ -315,3 +315,23 @@ def test_planted_or_damaged_chunks_are_computed_again(tmp_path, damage):
             again = propagate(study, MonteCarlo(**options, store=store))
     assert again.info["samples"] == 150_000
     assert _mc_numbers(again) == _mc_numbers(reference)
+
+
+def test_the_fingerprint_sees_the_data_a_study_refers_to(tmp_path):
+    """issue 16, item 2: editing an empirical CSV after a kill and resuming mixed two data sets (a std
+    70 standard errors from a fresh run); the fingerprint now hashes every distribution's numbers."""
+    from robacc.jobs import fingerprint
+
+    values = np.random.default_rng(3).normal(0.0, 0.01, 50)
+    csv = tmp_path / "err.csv"
+    csv.write_text("err\n" + "\n".join(repr(float(v)) for v in values) + "\n")
+    study = tmp_path / "study.toml"
+    study.write_text(
+        '[units]\nlength = "mm"\nangle = "deg"\n[robot]\nmodel = "thesis1dof"\n[configuration]\nq = [10]\n'
+        '[errors]\na = { dist = "empirical", file = "err.csv", column = "err" }\n'
+    )
+    before = fingerprint(load_study(study))
+    assert fingerprint(load_study(study)) == before  # the same data, the same run
+    values[17] += 1e-9
+    csv.write_text("err\n" + "\n".join(repr(float(v)) for v in values) + "\n")
+    assert fingerprint(load_study(study)) != before

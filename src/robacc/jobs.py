@@ -56,7 +56,35 @@ def fingerprint(study: Any) -> str:
         h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
     h.update(study.describe().encode())
     h.update(repr(study.output).encode())
+    _digest(h, study.errors.entries)  # every number of every distribution, a CSV's data included
     return h.hexdigest()
+
+
+def _digest(h: Any, obj: Any) -> None:
+    """Feed ``obj`` to the hash ``h`` by value: arrays by their bytes, dataclasses (distributions,
+    regions) field by field, containers item by item. A study's description shows a measured
+    distribution only as "<n values in [a, b]>", so a CSV edited between a kill and ``--resume``
+    changed nothing the fingerprint saw, and the resumed run mixed two data sets."""
+    import dataclasses
+
+    if isinstance(obj, np.ndarray):
+        h.update(f"{obj.dtype}{obj.shape}".encode())
+        h.update(np.ascontiguousarray(obj).tobytes())
+    elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        h.update(type(obj).__name__.encode())
+        for f in dataclasses.fields(obj):
+            h.update(f.name.encode())
+            _digest(h, getattr(obj, f.name))
+    elif isinstance(obj, dict):
+        for k, v in obj.items():
+            _digest(h, k)
+            _digest(h, v)
+    elif isinstance(obj, list | tuple):
+        h.update(f"{type(obj).__name__}{len(obj)}".encode())
+        for v in obj:
+            _digest(h, v)
+    else:
+        h.update(repr(obj).encode())
 
 
 #: the names :meth:`ChunkStore.save` gives its files
