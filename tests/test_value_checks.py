@@ -57,3 +57,37 @@ def test_kinematics_refuse_non_finite_joint_values(bad):
     for f in (puma.fkine, puma.error_jacobian):
         with pytest.raises(InputError, match="q"):
             f(q)
+
+
+def test_mixture_weights_near_the_float_limit_keep_their_proportions():
+    """[1e308, 1e308] summed to inf: check showed weights [0, 0] and propagation failed."""
+    from robacc.distributions import Mixture, Normal
+
+    m = Mixture([1e308, 1e308], [Normal(1.0, mean=-1.0), Normal(1.0, mean=1.0)])
+    np.testing.assert_array_equal(m.weights, [0.5, 0.5])
+    assert m.mean() == 0.0
+
+
+@pytest.mark.parametrize("radius", ["1e-300", "1e300"])
+def test_an_envelope_beyond_what_the_engines_resolve_is_refused_in_the_file_units(tmp_path, radius):
+    from robacc.io import load_study
+
+    path = tmp_path / "s.toml"
+    path.write_text(
+        f'[units]\nlength = "mm"\n[robot]\nmodel = "thesis1dof"\n[configuration]\nq = [0]\n'
+        f'[errors]\na = {{ dist = "normal", sigma = 0.1 }}\n[output]\nenvelope = {radius}\n'
+    )
+    with pytest.raises(
+        InputError, match=r"output.envelope = 1e[-+]?300: must lie between 1e-06 and 1e\+06 mm"
+    ):
+        load_study(path)
+
+
+@pytest.mark.parametrize(("option", "value"), [("samples", 10**12), ("points", 10**9)])
+def test_run_sizes_beyond_the_stated_limits_are_refused_before_work_starts(option, value):
+    """summary --samples 1e12 allocated 5.5 GiB at once; --points 1e9 had no cap."""
+    from robacc.propagation import MAX_POINTS, MAX_SAMPLES, MonteCarlo
+
+    assert (MAX_SAMPLES, MAX_POINTS) == (10**10, 10**6)
+    with pytest.raises(InputError, match="at most"):
+        MonteCarlo(**{option: value})

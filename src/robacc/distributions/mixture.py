@@ -33,11 +33,12 @@ class Mixture(Distribution, family="mixture"):
             f"needs one weight per component ({len(components)})",
         )
         _check(
-            bool(np.all(w >= 0)) and w.sum() > 0,
+            bool(np.all(w >= 0)) and w.max(initial=0.0) > 0,
             "weights",
             list(weights),
             "must be non-negative with a positive sum",
         )
+        w = w / w.max()  # [1e308, 1e308] summed to inf, and the weights became [0, 0]
         _check(
             all(isinstance(c, Distribution) for c in components),
             "components",

@@ -37,7 +37,7 @@ from robacc.model import (
 )
 from robacc.units import Units
 
-__all__ = ["FAMILIES", "FAMILY_KEYS", "load_study", "study_from_dict"]
+__all__ = ["ENVELOPE_RANGE", "FAMILIES", "FAMILY_KEYS", "load_study", "study_from_dict"]
 
 #: Each ``dist``'s keys, besides ``dist`` and ``mirror`` (and ``from``, ``to`` inside a region): every
 #: distribution family's from its declaration (:attr:`robacc.distributions.declaration.Family.study_keys`),
@@ -51,6 +51,11 @@ FAMILY_KEYS: dict[str, tuple[str, ...]] = dict(
     )
 )
 FAMILIES = tuple(FAMILY_KEYS)
+
+
+#: the envelope radii the engines resolve, m: from a nanometre to a kilometre (1e-300 mm and 1e300 mm
+#: were read, then crashed the propagation)
+ENVELOPE_RANGE = (1e-9, 1e3)
 
 
 def load_study(path: str | Path) -> Study:
@@ -460,5 +465,8 @@ def _output(tab: Table, units: Units) -> Output:
     envelope = None
     if "envelope" in tab:
         envelope = units.to_si(tab.number("envelope", positive=True), "length")
+        lo, hi = (units.from_si(v, "length") for v in ENVELOPE_RANGE)
+        if not ENVELOPE_RANGE[0] <= envelope <= ENVELOPE_RANGE[1]:
+            raise tab.error("envelope", f"must lie between {lo:g} and {hi:g} {units.length}")
     tab.done()
     return Output(components=comps, quantiles=quantiles, envelope=envelope)

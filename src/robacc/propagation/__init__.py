@@ -16,11 +16,22 @@ from robacc.model import ErrorModel, Study
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
 from robacc.propagation.montecarlo import propagate_montecarlo
-from robacc.propagation.options import METHODS, Exact, Gaussian, Method, MonteCarlo, method_options
+from robacc.propagation.options import (
+    MAX_POINTS,
+    MAX_SAMPLES,
+    METHODS,
+    Exact,
+    Gaussian,
+    Method,
+    MonteCarlo,
+    method_options,
+)
 from robacc.propagation.result import ComponentResult, Envelope, Result
 from robacc.propagation.rules import _node_groups, configuration_rules
 
 __all__ = [
+    "MAX_POINTS",
+    "MAX_SAMPLES",
     "METHODS",
     "ComponentResult",
     "Envelope",

@@ -25,15 +25,33 @@ from typing import Any, ClassVar
 
 from robacc.exceptions import InputError
 
-__all__ = ["METHODS", "Exact", "Gaussian", "Method", "MonteCarlo", "method_options"]
+__all__ = [
+    "MAX_POINTS",
+    "MAX_SAMPLES",
+    "METHODS",
+    "Exact",
+    "Gaussian",
+    "Method",
+    "MonteCarlo",
+    "method_options",
+]
 
 #: a grid range (lo, hi) per component in SI units (m, rad), or "support" for the whole bounded support
 Spans = dict[str, tuple[float, float] | str] | None
 
 
-def _whole(key: str, value: Any, least: int) -> None:
+#: the most Monte Carlo samples one run may ask for: about half an hour at this machine's 5e6 per second
+MAX_SAMPLES = 10**10
+#: the most grid points of one density (a grid of 10^6 points is 8 MB per curve)
+MAX_POINTS = 10**6
+
+
+def _whole(key: str, value: Any, least: int, most: int | None = None) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < least:
         raise InputError(f"must be a whole number >= {least}", key=key, value=value, has_value=True)
+    if most is not None and value > most:
+        raise InputError(f"must be at most {most:.0e}, this tool's limit for one run", key=key, value=value,
+                         has_value=True)  # fmt: skip
 
 
 def _spans(value: Spans) -> None:
@@ -71,7 +89,7 @@ class _Quadrature(Method):
     spans: Spans = None
 
     def __post_init__(self) -> None:
-        _whole("points", self.points, 3)
+        _whole("points", self.points, 3, MAX_POINTS)
         if self.order is not None:
             _whole("order", self.order, 1)
         if self.qmc_points is not None:
@@ -197,8 +215,8 @@ class MonteCarlo(Method):
     chunk_blocks: int | None = None
 
     def __post_init__(self) -> None:
-        _whole("samples", self.samples, 2)
-        _whole("points", self.points, 3)
+        _whole("samples", self.samples, 2, MAX_SAMPLES)
+        _whole("points", self.points, 3, MAX_POINTS)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise InputError("must be a whole number", key="seed", value=self.seed, has_value=True)
         if self.chunk_blocks is not None:
