@@ -76,13 +76,13 @@ def test_run_shows_a_bar_on_a_terminal_and_not_with_quiet(tmp_path: Path, monkey
 
 
 def test_summary_and_pdf_show_a_monte_carlo_bar_on_a_terminal(monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    from robacc.cli import _propagate_with_bar
+    from robacc.cli.study import propagate_with_bar
 
     shown = {}
     for method in ("montecarlo", "exact"):
         term = _Terminal()
         monkeypatch.setattr(sys, "stderr", term)
-        _propagate_with_bar(load_study(PUMA), method, 150_000, twin=False)
+        propagate_with_bar(load_study(PUMA), method, 150_000, twin=False)
         monkeypatch.undo()
         shown[method] = term.getvalue()
     assert "Monte Carlo" in shown["montecarlo"] and "/150k" in shown["montecarlo"], shown["montecarlo"][:200]

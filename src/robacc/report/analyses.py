@@ -1,5 +1,6 @@
-"""Files and text for the analysis commands (map, trajectory, sensitivity, compensate, allocate,
-iso9283, calibrate): CSV and JSON in the study's units, figures, and a printed summary."""
+"""Files for the analysis commands (map, trajectory, sensitivity, compensate): CSV and JSON in the
+study's units, figures, and a printed summary. (allocate, iso9283 and calibrate print and write the
+layouts of :mod:`robacc.report.text`.)"""
 
 from __future__ import annotations
 
@@ -16,7 +17,6 @@ from robacc.report.text import csv_text, json_text
 from robacc.units import Units
 
 __all__ = [
-    "calibration_summary",
     "densify",
     "joint_kinds",
     "write_compensation",
@@ -248,26 +248,3 @@ def write_compensation(
             )
         )
     return text, files
-
-
-def calibration_summary(cal: Any, units: Units) -> dict[str, Any]:
-    from robacc.model import parameter_label
-
-    sd = np.sqrt(np.maximum(np.diag(cal.covariance), 0.0))
-    rows = []
-    for k, (e, s) in enumerate(zip(cal.errors, sd, strict=True)):
-        label = parameter_label(k, cal.robot.parameters)
-        kind = Units.kind_of_parameter(label.rstrip("0123456789"))
-        rows.append(
-            {"parameter": label, "error": units.from_si(float(e), kind), "std": units.from_si(float(s), kind)}
-        )
-    return {
-        "identifiable": cal.rank,
-        "unidentifiable": cal.unidentifiable,
-        "rms_before": units.from_si(cal.rms_before, "length"),
-        "rms_after": units.from_si(cal.rms_after, "length"),
-        "noise_sigma": units.from_si(cal.sigma, "length"),
-        "remaining_position_std_rms": units.from_si(float(np.sqrt(np.mean(cal.remaining_std**2))), "length"),
-        "parameters": rows,
-        "units": {"length": units.length, "angle": units.angle},
-    }

@@ -11,34 +11,14 @@ from typing import Any
 from robacc._files import write_atomic
 from robacc.model import Study
 from robacc.progress import Bar
-from robacc.propagation import Result, propagate
+from robacc.propagation import propagate
 from robacc.propagation.montecarlo import CHUNK_BLOCKS, POWERS
 from robacc.report.html import report_html
 from robacc.report.plots import component_figure
-from robacc.report.text import csv_text, json_text
+from robacc.report.text import csv_text, format_table, full_summary, json_text
 from robacc.units import Units
 
-__all__ = ["format_table", "full_summary", "pdf_csv", "run_study"]
-
-
-def full_summary(result: Result, check: Result | None = None) -> dict[str, Any]:
-    """The spec's summary object, extended with the Gaussian twin, the comparison and the accuracy."""
-    out = result.summary()
-    out["method"] = result.method
-    if result.twin is not None:
-        out["gaussian"] = result.twin.summary()["components"]
-        out["comparison"] = result.comparison()
-    out["accuracy"] = {
-        name: {k: v for k, v in c.error.items() if isinstance(v, (int, float, bool))}
-        for name, c in result.components.items()
-    }
-    if result.envelope is not None:
-        out["envelope"]["error"] = result.envelope.error
-    if check is not None:
-        out["montecarlo"] = check.summary()
-        out["montecarlo"]["samples"] = check.info["samples"]
-    out["seconds"] = result.info.get("seconds")
-    return out
+__all__ = ["run_study"]
 
 
 def run_study(
@@ -134,61 +114,3 @@ def run_study(
         store.remove()
     echo(format_table(result, mc))
     return files
-
-
-def format_table(result: Result, check: Result | None = None) -> str:
-    """A plain-text table of the summary, in the study's units: the result's own method, its Gaussian
-    twin and the Monte Carlo check when there are, and under every sampled row its standard errors."""
-    s = result.summary()
-    g = result.twin.summary()["components"] if result.twin is not None else {}
-    m = check.summary()["components"] if check is not None else {}
-    levels = list(next(iter(s["components"].values()))["quantiles"])
-    lines = []
-    head = f"{'component':<9} {'unit':<4} {'method':<10} {'mean':>11} {'std':>11} " + " ".join(
-        f"{'q' + lv:>11}" for lv in levels
-    )
-    lines.append(head)
-
-    def row(name: str, unit: str, label: str, src: dict[str, Any]) -> str:
-        qs = " ".join(f"{src['quantiles'][lv]:>11.5g}" for lv in levels)
-        return f"{name:<9} {unit:<4} {label:<10} {src['mean']:>11.5g} {src['std']:>11.5g} {qs}"
-
-    for name, c in s["components"].items():
-        unit = result.units.of_component(name)
-        first = True
-        for label, src in ((result.method, c), ("gaussian", g.get(name)), ("montecarlo", m.get(name))):
-            if src is None:
-                continue
-            lines.append(row(name if first else "", unit if first else "", label, src))
-            first = False
-            if "standard_error" in src:
-                lines.append(row("", "", "  +- s.e.", src["standard_error"]))
-    if result.envelope is not None:
-        r = s["envelope"]["radius"]
-
-        def probability(res: Result) -> str:
-            assert res.envelope is not None
-            se = res.envelope.standard_error
-            return (
-                f"{res.envelope.probability:.6f}"
-                + (f" +- {se:.1g}" if se is not None else "")
-                + f" ({res.method})"
-            )
-
-        lines.append(
-            f"P(|dP| <= {r:g} {result.units.length}) = {probability(result)}"
-            + (f", {probability(check)}" if check is not None and check.envelope is not None else "")
-        )
-    comp = result.comparison()
-    if comp:
-        lines.append(
-            f"{result.method} vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items())
-        )
-    return "\n".join(lines)
-
-
-def pdf_csv(result: Result, name: str, units: Units) -> str:
-    """The spec's ``robacc pdf`` CSV: header x,pdf, in the study's units."""
-    comp = result[name]
-    scale = units.scale(Units.kind_of_component(name))
-    return csv_text(["x", "pdf"], [comp.x / scale, comp.pdf * scale])

@@ -1,12 +1,41 @@
-"""Atomic file writes: a reader (or a crash) never sees a half-written file under the final name."""
+"""The text of results: every table, CSV and JSON layout robacc prints or writes, in the study's units.
+
+The library computes in SI units; the functions here convert to the units a study (or a command's
+``--length-unit`` / ``--angle-unit``) names and lay the numbers out. CSV numbers carry 12 significant
+digits; JSON is indented by two spaces and refuses NaN.
+"""
 
 from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-__all__ = ["csv_text", "json_text"]
+from robacc.units import Units
+
+if TYPE_CHECKING:
+    from robacc.analysis.calibration import Calibration
+    from robacc.analysis.iso9283 import IsoPose
+    from robacc.analysis.tolerance import Allocation
+    from robacc.kinematics import PoseError, SerialArm
+    from robacc.propagation import Result
+
+__all__ = [
+    "allocation_json",
+    "allocation_text",
+    "calibration_summary",
+    "calibration_text",
+    "csv_text",
+    "format_table",
+    "full_summary",
+    "iso9283_json",
+    "iso9283_text",
+    "json_text",
+    "models_table",
+    "pdf_csv",
+    "pose_error_table",
+    "robot_text",
+]
 
 
 def csv_text(header: Sequence[str], columns: Iterable[Any]) -> str:
@@ -18,4 +47,259 @@ def csv_text(header: Sequence[str], columns: Iterable[Any]) -> str:
 
 
 def json_text(obj: Any) -> str:
+    """JSON as robacc writes it: indented by two, NaN refused, numpy scalars as floats."""
     return json.dumps(obj, indent=2, allow_nan=False, default=float) + "\n"
+
+
+# --- propagation: robacc summary, pdf, run ---------------------------------------------------------
+def full_summary(result: Result, check: Result | None = None) -> dict[str, Any]:
+    """The spec's summary object, extended with the Gaussian twin, the comparison and the accuracy."""
+    out = result.summary()
+    out["method"] = result.method
+    if result.twin is not None:
+        out["gaussian"] = result.twin.summary()["components"]
+        out["comparison"] = result.comparison()
+    out["accuracy"] = {
+        name: {k: v for k, v in c.error.items() if isinstance(v, (int, float, bool))}
+        for name, c in result.components.items()
+    }
+    if result.envelope is not None:
+        out["envelope"]["error"] = result.envelope.error
+    if check is not None:
+        out["montecarlo"] = check.summary()
+        out["montecarlo"]["samples"] = check.info["samples"]
+    out["seconds"] = result.info.get("seconds")
+    return out
+
+
+def format_table(result: Result, check: Result | None = None) -> str:
+    """A plain-text table of the summary, in the study's units: the result's own method, its Gaussian
+    twin and the Monte Carlo check when there are, and under every sampled row its standard errors."""
+    s = result.summary()
+    g = result.twin.summary()["components"] if result.twin is not None else {}
+    m = check.summary()["components"] if check is not None else {}
+    levels = list(next(iter(s["components"].values()))["quantiles"])
+    lines = []
+    head = f"{'component':<9} {'unit':<4} {'method':<10} {'mean':>11} {'std':>11} " + " ".join(
+        f"{'q' + lv:>11}" for lv in levels
+    )
+    lines.append(head)
+
+    def row(name: str, unit: str, label: str, src: dict[str, Any]) -> str:
+        qs = " ".join(f"{src['quantiles'][lv]:>11.5g}" for lv in levels)
+        return f"{name:<9} {unit:<4} {label:<10} {src['mean']:>11.5g} {src['std']:>11.5g} {qs}"
+
+    for name, c in s["components"].items():
+        unit = result.units.of_component(name)
+        first = True
+        for label, src in ((result.method, c), ("gaussian", g.get(name)), ("montecarlo", m.get(name))):
+            if src is None:
+                continue
+            lines.append(row(name if first else "", unit if first else "", label, src))
+            first = False
+            if "standard_error" in src:
+                lines.append(row("", "", "  +- s.e.", src["standard_error"]))
+    if result.envelope is not None:
+        r = s["envelope"]["radius"]
+
+        def probability(res: Result) -> str:
+            assert res.envelope is not None
+            se = res.envelope.standard_error
+            return (
+                f"{res.envelope.probability:.6f}"
+                + (f" +- {se:.1g}" if se is not None else "")
+                + f" ({res.method})"
+            )
+
+        lines.append(
+            f"P(|dP| <= {r:g} {result.units.length}) = {probability(result)}"
+            + (f", {probability(check)}" if check is not None and check.envelope is not None else "")
+        )
+    comp = result.comparison()
+    if comp:
+        lines.append(
+            f"{result.method} vs Gaussian: " + ", ".join(f"{k} KS {v['ks']:.3f}" for k, v in comp.items())
+        )
+    return "\n".join(lines)
+
+
+def pdf_csv(result: Result, name: str, units: Units) -> str:
+    """The spec's ``robacc pdf`` CSV: header x,pdf, in the study's units."""
+    comp = result[name]
+    scale = units.scale(Units.kind_of_component(name))
+    return csv_text(["x", "pdf"], [comp.x / scale, comp.pdf * scale])
+
+
+# --- calibration: robacc calibrate ----------------------------------------------------------------
+def calibration_summary(cal: Calibration, units: Units) -> dict[str, Any]:
+    """``calibration.json``: the identified errors and their standard deviations per parameter, the
+    residuals before and after, the noise estimate and the error left, in ``units``."""
+    import numpy as np
+
+    from robacc.model import parameter_label
+
+    sd = np.sqrt(np.maximum(np.diag(cal.covariance), 0.0))
+    rows = []
+    for k, (e, s) in enumerate(zip(cal.errors, sd, strict=True)):
+        label = parameter_label(k, cal.robot.parameters)
+        kind = Units.kind_of_parameter(label.rstrip("0123456789"))
+        rows.append(
+            {"parameter": label, "error": units.from_si(float(e), kind), "std": units.from_si(float(s), kind)}
+        )
+    return {
+        "identifiable": cal.rank,
+        "unidentifiable": cal.unidentifiable,
+        "rms_before": units.from_si(cal.rms_before, "length"),
+        "rms_after": units.from_si(cal.rms_after, "length"),
+        "noise_sigma": units.from_si(cal.sigma, "length"),
+        "remaining_position_std_rms": units.from_si(float(np.sqrt(np.mean(cal.remaining_std**2))), "length"),
+        "parameters": rows,
+        "units": {"length": units.length, "angle": units.angle},
+    }
+
+
+def calibration_text(cal: Calibration, info: dict[str, Any], units: Units, measured: int) -> str:
+    """What ``robacc calibrate`` prints: how many combinations it identified, the residuals before and
+    after, the error left, and the combinations it could not identify (``info``: calibration_summary)."""
+    u = units.length
+    lines = [
+        f"{measured} measured positions; {cal.rank} of {cal.robot.n_parameters} parameter combinations "
+        "identifiable",
+        f"RMS |dP|: before {info['rms_before']:.4g} {u}, after {info['rms_after']:.4g} {u} "
+        f"(noise sigma {info['noise_sigma']:.3g} {u})",
+        f"position error left by the calibration (propagated covariance), RMS over the poses: "
+        f"{info['remaining_position_std_rms']:.3g} {u}",
+    ]
+    lines += [f"  not identifiable (held at zero): {combo}" for combo in cal.unidentifiable]
+    return "\n".join(lines)
+
+
+# --- robots: robacc models, show, pose-error -------------------------------------------------------
+def models_table(robots: Iterable[tuple[str, SerialArm]]) -> str:
+    """One line per model: its name, joints (R revolute, P prismatic) and the start of its source."""
+    lines = []
+    for name, robot in robots:
+        kinds = "".join("R" if j == "revolute" else "P" for j in (lk.joint for lk in robot.links))
+        lines.append(f"{name:<12} {robot.n} joints ({kinds})  {robot.source.split(';')[0][:70]}")
+    return "\n".join(lines)
+
+
+def robot_text(robot: SerialArm, length_unit: str = "m", angle_unit: str = "deg") -> str:
+    """A robot as ``robacc show`` prints it: its link table, base and tool (when not the identity),
+    named configurations and source, lengths in ``length_unit`` (m, mm), angles in ``angle_unit``."""
+    import numpy as np
+
+    lines = [f"{robot.name} ({robot.n} joints)", robot.table(length_unit, angle_unit)]
+    for label, m in (("base", robot.base), ("tool", robot.tool)):
+        if not np.allclose(m, np.eye(4)):
+            scaled = m.copy()
+            scaled[:3, 3] *= 1000.0 if length_unit == "mm" else 1.0
+            lines.append(
+                f"{label} [{length_unit}] =\n{np.array2string(scaled, precision=5, suppress_small=True)}"
+            )
+    if robot.configurations:
+        lines.append("configurations:")
+        for key, q in robot.configurations.items():
+            vals = [
+                v
+                * (180 / np.pi if (lk.joint == "revolute" and angle_unit == "deg") else 1.0)
+                * (1000.0 if (lk.joint == "prismatic" and length_unit == "mm") else 1.0)
+                for v, lk in zip(q, robot.links, strict=True)
+            ]
+            lines.append(f"  {key:<10} [{', '.join(f'{v:g}' for v in vals)}]")
+    if robot.source:
+        lines.append(f"source: {robot.source}")
+    return "\n".join(lines)
+
+
+def pose_error_table(result: PoseError, units: Units) -> str:
+    """First-order and nonlinear pose error per component, and their difference, in ``units``."""
+    from robacc.kinematics import COMPONENTS
+
+    lines = [f"{'component':<10} {'unit':<5} {'first-order':>14} {'nonlinear':>14} {'difference':>12}"]
+    for i, c in enumerate(COMPONENTS):
+        kind = Units.kind_of_component(c)
+        lin, non = units.from_si(result.linear[i], kind), units.from_si(result.nonlinear[i], kind)
+        lines.append(f"{c:<10} {units.of_component(c):<5} {lin:>14.6g} {non:>14.6g} {non - lin:>12.3g}")
+    return "\n".join(lines)
+
+
+# --- analyses: robacc allocate, iso9283 ------------------------------------------------------------
+def _parameter_kind(label: str) -> str:
+    return Units.kind_of_parameter(label.rstrip("0123456789"))
+
+
+def allocation_text(a: Allocation, units: Units, envelope: float | None, probability: float) -> str:
+    """The allocated sigmas and their verification, as ``robacc allocate`` prints them (``envelope``:
+    the radius in ``units``, as the user gave it)."""
+    u = units
+    lines = [
+        f"  {label:<8} sigma = {u.from_si(sig, _parameter_kind(label)):.4g} "
+        f"{u.of_parameter(label.rstrip('0123456789'))}"
+        for label, sig in a.sigmas.items()
+    ]
+    if a.worst_probability is not None:
+        lines.append(
+            f"verified: worst P(|dP| <= {envelope:g} {u.length}) = {a.worst_probability:.6f} over "
+            f"{a.configurations.shape[0]} configurations (required {probability:g})"
+        )
+    for comp, v in a.worst_three_sigma.items():
+        lines.append(
+            f"verified: worst 3 std of {comp} = {u.from_si(v, u.kind_of_component(comp)):.4g} "
+            f"{u.of_component(comp)}"
+        )
+    lines.append("requirement met" if a.success else "requirement NOT met: " + a.message)
+    return "\n".join(lines)
+
+
+def allocation_json(a: Allocation, units: Units) -> dict[str, Any]:
+    """``allocation.json``: the sigmas in ``units``, the cost and the verification."""
+    return {
+        "sigmas": {k: units.from_si(v, _parameter_kind(k)) for k, v in a.sigmas.items()},
+        "cost": a.cost,
+        "worst_probability": a.worst_probability,
+        "success": a.success,
+        "optimal": a.optimal,
+        "units": {"length": units.length, "angle": units.angle},
+    }
+
+
+def iso9283_text(poses: Sequence[IsoPose], units: Units, samples: int, linear: bool) -> str:
+    """The predicted AP and RP per test pose, as ``robacc iso9283`` prints them, in ``units``."""
+    u = units
+    lines = [
+        f"ISO 9283 figures PREDICTED from the error model ({'first-order' if linear else 'nonlinear'} Monte "
+        f"Carlo, {samples:,} samples per pose), not measured; {u.length}",
+        "pose        x          y          z         AP        RP",
+    ]
+    for p in poses:
+        x, y, z = (u.from_si(v, "length") for v in p.position)
+        ap, rp = u.from_si(p.ap, "length"), u.from_si(p.rp, "length")
+        lines.append(f"{p.name:<4} {x:10.4g} {y:10.4g} {z:10.4g} {ap:9.4g} {rp:9.4g}")
+    return "\n".join(lines)
+
+
+def iso9283_json(poses: Sequence[IsoPose], units: Units, samples: int, linear: bool) -> dict[str, Any]:
+    """``iso9283.json``: per pose the position, AP, RP, their parts and standard errors, in ``units``."""
+    u = units
+    rows = [
+        {
+            "pose": p.name,
+            "position": [u.from_si(v, "length") for v in p.position],
+            "AP": u.from_si(p.ap, "length"),
+            "RP": u.from_si(p.rp, "length"),
+            "AP_xyz": [u.from_si(v, "length") for v in p.ap_xyz],
+            "l_mean": u.from_si(p.l_mean, "length"),
+            "S_l": u.from_si(p.l_std, "length"),
+            "AP_standard_error": u.from_si(p.ap_se, "length"),
+            "RP_standard_error": u.from_si(p.rp_se, "length"),
+        }
+        for p in poses
+    ]
+    return {
+        "predicted": True,
+        "samples": samples,
+        "linear": linear,
+        "poses": rows,
+        "units": {"length": u.length, "angle": u.angle},
+    }

@@ -1,0 +1,279 @@
+"""What every command shares: the ``robacc`` group, which lists the commands without importing them;
+the options several commands take; the handling of a user's mistake and of an interruption; and the
+parsing of option values (robots, joint values, lists of numbers).
+
+Nothing heavy is imported here: ``robacc --help`` loads click and this module only, and a command's
+module and the library it calls load when the command runs.
+"""
+
+from __future__ import annotations
+
+import functools
+import signal
+import sys
+from collections.abc import Callable
+from importlib import import_module
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import click
+
+from robacc.exceptions import InputError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from robacc.kinematics import SerialArm
+    from robacc.units import Units
+
+__all__ = [
+    "COMMANDS",
+    "LINEAR",
+    "METHOD",
+    "RESUME",
+    "SAMPLES",
+    "SCHEDULER",
+    "SEED",
+    "Interrupted",
+    "main",
+    "parse_joints",
+    "parse_numbers",
+    "parse_q",
+    "resolve_robot",
+    "user_errors",
+    "wrote",
+]
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: every command: the module of robacc.cli that defines it (as ``<name>_cmd``, dashes as underscores),
+#: and the first paragraph of its help, which ``robacc --help`` shortens to one line without importing
+#: the module (tests/cli/test_cli.py checks that this is the command's own help)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "models": ("robots", "List the built-in robot models."),
+    "show": (
+        "robots",
+        "Show ROBOT's link table (a built-in model, a robot file or a URDF), its units and its source.",
+    ),
+    "pose-error": (
+        "robots",
+        "First-order and exact pose errors for fixed parameter errors (thesis program B.1).",
+    ),
+    "check": ("study", "Read and check STUDY, and say what it describes."),
+    "summary": (
+        "study",
+        "Mean, standard deviation and quantiles of each component (and the envelope probability).",
+    ),
+    "pdf": ("study", "The density of one COMPONENT of STUDY as CSV (x,pdf) in the study's units."),
+    "run": (
+        "study",
+        "Everything for STUDY: report.html, summary.json, a CSV (x, exact, gaussian) and a figure per component.",
+    ),
+    "demo": ("study", "Run robacc's main job on the built-in PUMA 560 study and write its results to OUT."),
+    "map": (
+        "analyses",
+        "Mean, std and a quantile of each component (and the envelope probability) over a grid of one or "
+        "two joints, the others at the study's configuration, mid-range, or (--average) averaged over "
+        "their ranges: map.csv and heat maps.",
+    ),
+    "trajectory": (
+        "analyses",
+        "The error distribution along a joint path: trajectory.csv and a quantile band per component.",
+    ),
+    "sensitivity": (
+        "analyses",
+        "Each parameter's share of each component's variance (its first-order Sobol index) and of its tail.",
+    ),
+    "compensate": (
+        "analyses",
+        "The mean error of each sub-workvolume (compensation.csv) and the accuracy before and after.",
+    ),
+    "allocate": (
+        "analyses",
+        "The cheapest normal tolerances (cost sum 1 / sigma) that meet an accuracy requirement.",
+    ),
+    "iso9283": (
+        "analyses",
+        "Predicted ISO 9283 pose accuracy AP and repeatability RP at the test-cube poses P1-P5.",
+    ),
+    "calibrate": (
+        "calibration",
+        "Identify ROBOT's geometric errors from MEASUREMENTS.csv (q1..qn, x, y, z) and write the corrected robot.",
+    ),
+    "fit": (
+        "calibration",
+        "Fit a beta to measured errors in SAMPLES.csv, one per region, and print study-file syntax.",
+    ),
+    "reproduce": (
+        "thesis",
+        "Recompute the thesis' figures 4.3-4.14, 5.4-5.15 and chapter 6 (fig6_<component>_<domain>): a "
+        "CSV (x, mixed, normal) and a PNG each, with figures.json and figures.md.",
+    ),
+}
+
+
+class _LazyGroup(click.Group):
+    """A group whose commands live in the modules named by :data:`COMMANDS`, imported when a command
+    is looked up; its help lists them from the table, so that ``robacc --help`` imports none."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return None
+        module = import_module(f"robacc.cli.{COMMANDS[cmd_name][0]}")
+        command: click.Command = getattr(module, cmd_name.replace("-", "_") + "_cmd")
+        return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """click's own listing, with each command's short help made from the table by click's rule
+        (a stand-in command with the same help gives the same line)."""
+        names = self.list_commands(ctx)
+        limit = formatter.width - 6 - max(len(name) for name in names)
+        rows = [
+            (name, click.Command(name, help=COMMANDS[name][1]).get_short_help_str(limit)) for name in names
+        ]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
+
+
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="robacc")
+def main() -> None:
+    """robacc: stochastic accuracy analysis of serial robot manipulators."""
+
+
+class Interrupted(Exception):
+    """SIGTERM, raised where the program is, so that cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Interrupted(signum)
+
+
+def user_errors(func: F) -> F:
+    """A user's mistake: one line on stderr, status 2. An interruption (Ctrl-C, SIGTERM): a line
+    saying what was kept, status 128 + the signal. Files are written atomically and the finished chunks
+    of a long job are kept, so nothing complete is lost and nothing incomplete looks complete."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        previous = signal.signal(signal.SIGTERM, _terminate)
+        try:
+            return func(*args, **kwargs)
+        except InputError as exc:
+            click.echo(f"robacc: error: {exc}", err=True)
+            sys.exit(2)
+        except (KeyboardInterrupt, Interrupted) as exc:
+            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+            click.echo(
+                f"\nrobacc: interrupted ({signal.Signals(signum).name}); finished chunks of a map or "
+                "Monte Carlo run are kept: run the same command with --resume to continue",
+                err=True,
+            )
+            sys.exit(128 + signum)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+    return wrapper  # type: ignore[return-value]
+
+
+SCHEDULER = click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="run the chunks on Dask: 'local' (a LocalCluster on this machine) or a scheduler address "
+    "like tcp://host:8786 (needs robacc[dask]); default: this process",
+)
+RESUME = click.option(
+    "--resume",
+    is_flag=True,
+    help="continue an interrupted run with the same options from its finished chunks",
+)
+METHOD = click.option(
+    "--method",
+    type=click.Choice(["exact", "gaussian", "montecarlo"]),
+    default="exact",
+    show_default=True,
+    help="exact: first-order model, no sampling error; gaussian: Wu's normal model; montecarlo: nonlinear",
+)
+SAMPLES = click.option(
+    "--samples", type=click.IntRange(min=2), default=1_000_000, show_default=True, help="Monte Carlo samples"
+)
+SEED = click.option("--seed", type=int, default=0, show_default=True, help="random seed (Monte Carlo, QMC)")
+LINEAR = click.option(
+    "--linear",
+    is_flag=True,
+    help="with --method montecarlo: sample the first-order model instead of the nonlinear kinematics "
+    "(what separates linearization error from sampling error)",
+)
+
+
+def resolve_robot(spec: str, **urdf: Any) -> SerialArm:
+    """A built-in model name, or the path of a robot file (``urdf``: base, tip, form for a URDF)."""
+    from robacc import models
+    from robacc.io import load_robot
+
+    if spec in models.names():
+        return models.get(spec)
+    path = Path(spec)
+    if path.suffix.lower() in (".toml", ".urdf") or path.exists():
+        return load_robot(path, **(urdf if path.suffix.lower() == ".urdf" else {}))
+    raise InputError(
+        f"not a built-in model nor a robot file; built-in models are {', '.join(models.names())}",
+        key="ROBOT",
+        value=spec,
+    )
+
+
+def parse_q(text: str, robot: SerialArm, units: Units) -> np.ndarray:
+    """Joint values from ``"30,30,30"`` (file units) or a named configuration of the robot, in SI."""
+    import numpy as np
+
+    if text in robot.configurations:
+        return np.array(robot.configurations[text])
+    try:
+        vals = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        raise InputError(
+            "must be numbers separated by commas, or a named configuration "
+            f"({', '.join(robot.configurations) or 'none defined'})",
+            key="--q",
+            value=text,
+        ) from None
+    if len(vals) != robot.n:
+        raise InputError(f"{robot.name} has {robot.n} joints, got {len(vals)} values", key="--q", value=text)
+    if not all(np.isfinite(vals)):
+        raise InputError("joint values must be finite", key="--q", value=text)
+    kinds = ["angle" if lk.joint == "revolute" else "length" for lk in robot.links]
+    return np.array([units.to_si(v, k) for v, k in zip(vals, kinds, strict=True)])
+
+
+def parse_joints(text: str, key: str) -> list[int]:
+    """``q2,q3`` or ``2,3`` to 0-based joint indices."""
+    out = []
+    for part in text.split(","):
+        t = part.strip().lower().removeprefix("q")
+        if not t.isdigit() or int(t) < 1:
+            raise InputError("must be joints like q2 or q2,q3", key=key, value=text)
+        out.append(int(t) - 1)
+    return out
+
+
+def parse_numbers(text: str, key: str, message: str = "must be numbers separated by commas") -> list[float]:
+    """``"-90,-15,15,90"`` to floats; anything else is the user's mistake, named by ``key``."""
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(message, key=key, value=text) from None
+
+
+def wrote(files: list[Path], out_dir: str | None) -> None:
+    """The closing line of a command that wrote files into ``out_dir``."""
+    if files and out_dir is not None:
+        click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")

@@ -1,0 +1,254 @@
+"""``robacc map``, ``trajectory``, ``sensitivity``, ``compensate``, ``allocate`` and ``iso9283``: a
+study's accuracy over the workspace, per parameter, per sub-workvolume, and as requirements."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from robacc.cli._common import (
+    RESUME,
+    SCHEDULER,
+    SEED,
+    parse_joints,
+    parse_numbers,
+    parse_q,
+    user_errors,
+    wrote,
+)
+from robacc.exceptions import InputError
+
+__all__ = ["allocate_cmd", "compensate_cmd", "iso9283_cmd", "map_cmd", "sensitivity_cmd", "trajectory_cmd"]
+
+
+@click.command("map")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--over", required=True, help="one or two joints to sweep, e.g. q2 or q2,q3")
+@click.option(
+    "--steps", type=click.IntRange(min=2), default=25, show_default=True, help="grid values per joint"
+)
+@click.option("--level", type=float, default=0.99865, show_default=True, help="the quantile to map")
+@click.option(
+    "--envelope", type=float, default=None, help="also map P(|dP| <= R), R in the study's length unit"
+)
+@click.option(
+    "--average", is_flag=True, help="the other joints random over the study's ranges, not mid-range"
+)
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--quiet", is_flag=True)
+@SCHEDULER
+@RESUME
+@click.option(
+    "--chunk",
+    type=click.IntRange(min=1),
+    default=8,
+    show_default=True,
+    help="configurations per chunk (does not change the numbers)",
+)
+@user_errors
+def map_cmd(
+    study: str,
+    over: str,
+    steps: int,
+    level: float,
+    envelope: float | None,
+    average: bool,
+    out_dir: str,
+    quiet: bool,
+    scheduler: str | None,
+    resume: bool,
+    chunk: int,
+) -> None:
+    """Mean, std and a quantile of each component (and the envelope probability) over a grid of one or
+    two joints, the others at the study's configuration, mid-range, or (--average) averaged over their
+    ranges: map.csv and heat maps."""
+    from robacc.io import load_study
+    from robacc.report.analyses import write_map
+
+    s = load_study(study)
+    r = None if envelope is None else s.units.to_si(envelope, "length")
+    files = write_map(
+        s,
+        parse_joints(over, "--over"),
+        steps,
+        Path(out_dir),
+        level=level,
+        envelope=r,
+        quiet=quiet,
+        average=average,
+        scheduler=scheduler,
+        resume=resume,
+        chunk=chunk,
+    )
+    wrote(files, out_dir)
+
+
+@click.command("trajectory")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option(
+    "--waypoints",
+    type=click.Path(dir_okay=False, exists=True),
+    default=None,
+    help="CSV with columns q1..qn (study units), one row per waypoint",
+)
+@click.option(
+    "--to", "to_q", default=None, help="end of a straight joint path from the study's q, e.g. 0,30,-60"
+)
+@click.option("--steps", type=click.IntRange(min=2), default=50, show_default=True)
+@click.option(
+    "--level", type=float, default=0.9973, show_default=True, help="central probability of the band"
+)
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option("--quiet", is_flag=True)
+@user_errors
+def trajectory_cmd(
+    study: str, waypoints: str | None, to_q: str | None, steps: int, level: float, out_dir: str, quiet: bool
+) -> None:
+    """The error distribution along a joint path: trajectory.csv and a quantile band per component."""
+    import numpy as np
+
+    from robacc.io import load_study, read_waypoints
+    from robacc.report.analyses import joint_kinds, write_trajectory
+
+    s = load_study(study)
+    if (waypoints is None) == (to_q is None):
+        raise InputError("give either --waypoints FILE or --to Q", key="--waypoints")
+    if waypoints is not None:
+        path = read_waypoints(Path(waypoints), s.robot.n, s.units, joint_kinds(s))
+    else:
+        if s.workspace.q is None:
+            raise InputError("--to needs a study with a fixed configuration q as the start", key="--to")
+        end = parse_q(str(to_q), s.robot, s.units)
+        path = np.stack([np.asarray(s.workspace.q), end])
+    if not 0 < level < 1:
+        raise InputError("must lie strictly between 0 and 1", key="--level", value=level)
+    files = write_trajectory(s, path, steps, Path(out_dir), level=level, quiet=quiet)
+    wrote(files, out_dir)
+
+
+@click.command("sensitivity")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--no-tails", is_flag=True, help="skip the quantile change (one propagation per parameter)")
+@click.option("--level", type=float, default=0.99865, show_default=True)
+@click.option(
+    "--out", "out_dir", default=None, type=click.Path(file_okay=False), help="sensitivity.csv and bar charts"
+)
+@user_errors
+def sensitivity_cmd(study: str, no_tails: bool, level: float, out_dir: str | None) -> None:
+    """Each parameter's share of each component's variance (its first-order Sobol index) and of its tail."""
+    from robacc.io import load_study
+    from robacc.report.analyses import write_sensitivity
+
+    text, files = write_sensitivity(
+        load_study(study), Path(out_dir) if out_dir else None, tails=not no_tails, level=level
+    )
+    click.echo(text)
+    wrote(files, out_dir)
+
+
+@click.command("compensate")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--by", default=None, help="joints whose intervals make the sub-workvolumes, e.g. q2,q3")
+@click.option("--cells", type=click.IntRange(min=1), default=4, show_default=True, help="intervals per joint")
+@click.option("--out", "out_dir", default=None, type=click.Path(file_okay=False))
+@user_errors
+def compensate_cmd(study: str, by: str | None, cells: int, out_dir: str | None) -> None:
+    """The mean error of each sub-workvolume (compensation.csv) and the accuracy before and after."""
+    from robacc.io import load_study
+    from robacc.report.analyses import write_compensation
+
+    joints = tuple(parse_joints(by, "--by")) if by else None
+    text, files = write_compensation(load_study(study), joints, cells, Path(out_dir) if out_dir else None)
+    click.echo(text)
+    wrote(files, out_dir)
+
+
+@click.command("allocate")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--parameters", required=True, help="the parameters to tolerance, e.g. a2,d3,alpha2")
+@click.option(
+    "--envelope", type=float, default=None, help="radius R (study length unit) of P(|dP| <= R) >= P"
+)
+@click.option("--probability", type=float, default=0.9973, show_default=True)
+@click.option(
+    "--limit", "limit_list", multiple=True, help="3-sigma limit of a component, e.g. dZ=0.2 (repeatable)"
+)
+@click.option(
+    "--poses",
+    type=click.IntRange(min=1),
+    default=12,
+    show_default=True,
+    help="configurations drawn from a random workspace to hold the requirement at",
+)
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False), help="allocation.json")
+@user_errors
+def allocate_cmd(
+    study: str,
+    parameters: str,
+    envelope: float | None,
+    probability: float,
+    limit_list: tuple[str, ...],
+    poses: int,
+    out_file: str | None,
+) -> None:
+    """The cheapest normal tolerances (cost sum 1 / sigma) that meet an accuracy requirement."""
+    from robacc._files import write_atomic
+    from robacc.analysis.tolerance import allocate
+    from robacc.io import load_study
+    from robacc.model import ErrorModel
+    from robacc.report.text import allocation_json, allocation_text, json_text
+
+    s = load_study(study)
+    names = [p.strip() for p in parameters.split(",") if p.strip()]
+    idx = list(ErrorModel.from_names(s.robot.n, dict.fromkeys(names, None), s.robot.parameters).entries)  # type: ignore[arg-type]
+    limits = {}
+    for item in limit_list:
+        comp, _, value = item.partition("=")
+        try:
+            v = float(value)
+        except ValueError:
+            raise InputError("must be COMPONENT=VALUE", key="--limit", value=item) from None
+        limits[comp.strip()] = s.units.to_si(v, s.units.kind_of_component(comp.strip()))
+    env = None if envelope is None else (s.units.to_si(envelope, "length"), probability)
+    a = allocate(s, idx, envelope=env, limits=limits, poses=poses)
+    click.echo(allocation_text(a, s.units, envelope, probability))
+    if out_file:
+        write_atomic(out_file, json_text(allocation_json(a, s.units)))
+    if not a.success:
+        sys.exit(1)
+
+
+@click.command("iso9283")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--centre", required=True, help="cube centre x,y,z in the base frame (study length unit)")
+@click.option("--edge", type=float, required=True, help="cube edge length (study length unit)")
+@click.option("--samples", type=click.IntRange(min=100), default=200_000, show_default=True)
+@click.option(
+    "--linear", is_flag=True, help="sample the first-order model instead of the nonlinear kinematics"
+)
+@SEED
+@click.option("--out", "out_file", default=None, type=click.Path(dir_okay=False), help="iso9283.json")
+@user_errors
+def iso9283_cmd(
+    study: str, centre: str, edge: float, samples: int, linear: bool, seed: int, out_file: str | None
+) -> None:
+    """Predicted ISO 9283 pose accuracy AP and repeatability RP at the test-cube poses P1-P5."""
+    import numpy as np
+
+    from robacc._files import write_atomic
+    from robacc.analysis.iso9283 import iso9283
+    from robacc.io import load_study
+    from robacc.report.text import iso9283_json, iso9283_text, json_text
+
+    s = load_study(study)
+    u = s.units
+    xyz = parse_numbers(centre, "--centre", "must be three numbers x,y,z")
+    if len(xyz) != 3:
+        raise InputError("must be three numbers x,y,z", key="--centre", value=centre)
+    c = np.array([u.to_si(v, "length") for v in xyz])
+    poses = iso9283(s, c, u.to_si(edge, "length"), samples=samples, seed=seed, linear=linear)
+    click.echo(iso9283_text(poses, u, samples, linear))
+    if out_file:
+        write_atomic(out_file, json_text(iso9283_json(poses, u, samples, linear)))

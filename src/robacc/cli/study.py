@@ -1,0 +1,195 @@
+"""``robacc check``, ``summary``, ``pdf``, ``run`` and ``demo``: one study, read and propagated."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import click
+
+from robacc.cli._common import LINEAR, METHOD, RESUME, SAMPLES, SCHEDULER, SEED, user_errors
+from robacc.exceptions import InputError
+
+if TYPE_CHECKING:
+    from robacc.model import Study
+    from robacc.propagation import Result
+
+__all__ = ["check_cmd", "demo_cmd", "pdf_cmd", "propagate_with_bar", "run_cmd", "summary_cmd"]
+
+
+@click.command("check")
+@click.argument("study", type=click.Path(dir_okay=False))
+@user_errors
+def check_cmd(study: str) -> None:
+    """Read and check STUDY, and say what it describes."""
+    from robacc.io import load_study
+
+    s = load_study(study)
+    click.echo(f"{study}: ok")
+    click.echo(s.describe())
+
+
+def _linear_needs_montecarlo(method: str, linear: bool) -> None:
+    if linear and method != "montecarlo":
+        raise InputError(
+            f"needs --method montecarlo (the {method} method does not sample; exact is "
+            "the first-order model already)",
+            key="--linear",
+        )
+
+
+def propagate_with_bar(
+    study: Study,
+    method: str,
+    samples: int,
+    *,
+    seed: int = 0,
+    linear: bool = False,
+    twin: bool = True,
+    points: int = 401,
+    components: tuple[str, ...] | None = None,
+) -> Result:
+    """propagate() with the options of ``method`` only, and a progress bar on stderr (a terminal only)
+    when it samples."""
+    from robacc.progress import Bar
+    from robacc.propagation import Exact, Gaussian, MonteCarlo, propagate
+
+    if method == "exact":
+        return propagate(study, Exact(points=points, seed=seed, twin=twin), components=components)
+    if method == "gaussian":
+        return propagate(study, Gaussian(points=points, seed=seed), components=components)
+    with Bar(samples, "Monte Carlo") as update:
+        options = MonteCarlo(samples=samples, seed=seed, linear=linear, points=points)
+        return propagate(study, options, components=components, progress=update)
+
+
+@click.command("pdf")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option(
+    "--component", required=True, type=click.Choice(["dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"])
+)
+@METHOD
+@click.option("--points", type=click.IntRange(min=3), default=201, show_default=True)
+@click.option(
+    "--out", "out_file", type=click.Path(dir_okay=False), default=None, help="CSV file (default: stdout)"
+)
+@SAMPLES
+@SEED
+@LINEAR
+@user_errors
+def pdf_cmd(
+    study: str,
+    component: str,
+    method: str,
+    points: int,
+    out_file: str | None,
+    samples: int,
+    seed: int,
+    linear: bool,
+) -> None:
+    """The density of one COMPONENT of STUDY as CSV (x,pdf) in the study's units."""
+    from robacc._files import write_atomic
+    from robacc.io import load_study
+    from robacc.report.text import pdf_csv
+
+    _linear_needs_montecarlo(method, linear)
+    s = load_study(study)
+    r = propagate_with_bar(
+        s, method, samples, points=points, seed=seed, linear=linear, twin=False, components=(component,)
+    )
+    text = pdf_csv(r, component, s.units)
+    if out_file:
+        write_atomic(out_file, text)
+    else:
+        click.echo(text, nl=False)
+
+
+@click.command("summary")
+@click.argument("study", type=click.Path(dir_okay=False))
+@METHOD
+@click.option("--json", "as_json", is_flag=True, help="print the spec's JSON object")
+@SAMPLES
+@SEED
+@LINEAR
+@user_errors
+def summary_cmd(study: str, method: str, as_json: bool, samples: int, seed: int, linear: bool) -> None:
+    """Mean, standard deviation and quantiles of each component (and the envelope probability)."""
+    from robacc.io import load_study
+    from robacc.report.text import format_table, json_text
+
+    _linear_needs_montecarlo(method, linear)
+    s = load_study(study)
+    r = propagate_with_bar(
+        s, method, samples, seed=seed, linear=linear, twin=not as_json and method == "exact"
+    )
+    click.echo(json_text(r.summary()) if as_json else format_table(r), nl=not as_json)
+
+
+@click.command("run")
+@click.argument("study", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False))
+@click.option(
+    "--check", type=click.IntRange(min=0), default=0, help="also run N nonlinear Monte Carlo samples"
+)
+@click.option("--points", type=click.IntRange(min=3), default=401, show_default=True)
+@SEED
+@click.option("--quiet", is_flag=True, help="no progress bar")
+@SCHEDULER
+@RESUME
+@click.option(
+    "--chunk",
+    type=click.IntRange(min=1),
+    default=16,
+    show_default=True,
+    help="Monte Carlo blocks of 65536 samples per chunk (does not change the numbers)",
+)
+@user_errors
+def run_cmd(
+    study: str,
+    out_dir: str,
+    check: int,
+    points: int,
+    seed: int,
+    quiet: bool,
+    scheduler: str | None,
+    resume: bool,
+    chunk: int,
+) -> None:
+    """Everything for STUDY: report.html, summary.json, a CSV (x, exact, gaussian) and a figure per component."""
+    from robacc.io import load_study
+    from robacc.report.run import run_study
+
+    files = run_study(
+        load_study(study),
+        Path(out_dir),
+        check=check,
+        points=points,
+        seed=seed,
+        echo=click.echo,
+        quiet=quiet,
+        scheduler=scheduler,
+        resume=resume,
+        chunk_blocks=chunk,
+    )
+    click.echo(f"wrote {len(files)} files to {Path(out_dir).resolve()}/")
+
+
+@click.command("demo")
+@click.option("--out", "out_dir", default="demo-output", show_default=True, type=click.Path(file_okay=False))
+@click.option("--check", type=click.IntRange(min=0), default=400_000, show_default=True)
+@click.option("--quiet", is_flag=True, help="no progress bar")
+@user_errors
+def demo_cmd(out_dir: str, check: int, quiet: bool) -> None:
+    """Run robacc's main job on the built-in PUMA 560 study and write its results to OUT."""
+    from importlib.resources import files
+
+    from robacc.io import load_study
+    from robacc.report.run import run_study
+
+    path = files("robacc") / "studies" / "puma560_mixed.toml"
+    study = load_study(str(path))
+    click.echo(f"study: {path}\n{study.describe()}\n")
+    written = run_study(study, Path(out_dir), check=check, echo=click.echo, quiet=quiet)
+    click.echo(
+        f"\nwrote {len(written)} files to {Path(out_dir).resolve()}/ (report.html, summary.json, a CSV and a PNG per component)"
+    )
