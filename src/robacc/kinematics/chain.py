@@ -34,7 +34,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robacc.exceptions import InputError
-from robacc.kinematics import _kernels
 from robacc.kinematics.robot import JointType, SerialArm, arm_fields
 
 __all__ = ["PLACEMENT", "Chain", "Joint"]
@@ -205,6 +204,8 @@ class Chain(SerialArm):
         """Pose of the tool frame, shape (..., 4, 4), for q (..., n) and optionally placement tables
         (..., n, 6) instead of the nominal one (compiled: :func:`robacc.kinematics._kernels.chain_fkine_kernel`;
         :func:`fkine_numpy` is the reference it is tested against)."""
+        from robacc.kinematics import _kernels  # numba loads with the first kernel call
+
         batch, qf, table = self._batch(q, params)
         out = np.empty((math.prod(batch), 4, 4))
         axis = np.array([j.axis for j in self.links], dtype=np.float64)

@@ -28,7 +28,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robacc.exceptions import InputError
-from robacc.kinematics import _kernels
 
 __all__ = [
     "COMPONENTS",
@@ -334,6 +333,8 @@ class Robot(SerialArm):
         array([[1., 0.],
                [0., 1.]])
         """
+        from robacc.kinematics import _kernels  # numba loads with the first kernel call
+
         batch, qf, pf = self._batch(q, params)
         out = np.empty((qf.shape[0] if pf.shape[0] == 1 else pf.shape[0], 4, 4))
         if out.shape[0] != math.prod(batch):
@@ -364,6 +365,8 @@ class Robot(SerialArm):
         >>> arm.error_jacobian([0.0])[1, [0, 2]].round(12)
         array([1., 0.])
         """
+        from robacc.kinematics import _kernels  # numba loads with the first kernel call
+
         batch, qf, pf = self._batch(q, params)
         out = np.empty((math.prod(batch), 6, 5 * self.n))
         _kernels.error_jacobian_kernel(qf, pf, self.revolute, self.base, self.tool, out)

@@ -15,7 +15,6 @@ from typing import Any
 from robacc.model import ErrorModel, Study
 from robacc.propagation.exact import propagate_exact
 from robacc.propagation.gaussian import covariance, ellipsoid
-from robacc.propagation.montecarlo import propagate_montecarlo
 from robacc.propagation.options import METHODS, Exact, Gaussian, Method, MonteCarlo, method_options
 from robacc.propagation.result import ComponentResult, Envelope, Result
 from robacc.propagation.rules import _node_groups, configuration_rules
@@ -82,6 +81,8 @@ def propagate(
     comps = components or study.output.components
     robot, ws = study.robot, study.workspace
     if isinstance(opts, MonteCarlo):
+        from robacc.propagation.montecarlo import propagate_montecarlo
+
         res, env, info = propagate_montecarlo(
             robot,
             ws,

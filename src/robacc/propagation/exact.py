@@ -44,7 +44,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import fft, special
 
 from robacc.distributions import Distribution, cumulants_from_raw, raw_moments
 from robacc.exceptions import AccuracyWarning
@@ -199,6 +198,8 @@ def _normal_cells(
     """sum_m w_m P(edge_j <= Y_m < edge_{j+1}) per cell for Y_m ~ N(mu_m, sd_m^2), shape (len(edges) - 1,),
     with the first Edgeworth term (skewness gamma_m = k3_m / sd_m^3) when k3 is given:
     F(x) = Phi(z) - phi(z) gamma_m (z^2 - 1) / 6."""
+    from scipy import special
+
     out = np.zeros(edges.size - 1)
     step = max(1, 2_000_000 // edges.size)
     for s in range(0, mu.size, step):
@@ -273,6 +274,8 @@ def density(
 
     The grid covers ``span`` (lo, hi) when given, the whole (bounded) support for ``"support"``, else
     the support clipped to mean +- 8 std."""
+    from scipy import fft
+
     kap = lin.node_cumulants()
     mean, sd, skew, kurt = mixture_moments(kap, lin.weights)
     _mu_m, var_m = kap[:, 0], np.maximum(kap[:, 1], 0.0)
@@ -482,6 +485,8 @@ def _gaussian_tail_bound(lam: float, radius: float, reach: float, delta: float) 
     The sum is bounded by the integral over |w| > reach - 2 delta (delta: half a lattice cell's
     diagonal), (1 / (2 pi)^3) int 16 pi^2 exp(-lam s^2 / 2) (1 / s + r) ds, times (1 + delta / s0)^2:
     (2 / pi) (1 + delta / s0)^2 [E1(lam s0^2 / 2) / 2 + r sqrt(pi / (2 lam)) erfc(s0 sqrt(lam / 2))]."""
+    from scipy import special
+
     s0 = reach - 2 * delta
     if s0 <= 0:
         return math.inf

@@ -8,13 +8,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import PchipInterpolator
 
 from robacc.units import Units
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PchipInterpolator
 
 FloatArray = NDArray[np.float64]
 
@@ -68,11 +70,15 @@ class ComponentResult:
 
     @cached_property
     def _cdf_interp(self) -> PchipInterpolator:
+        from scipy.interpolate import PchipInterpolator
+
         e, c = self._monotone
         return PchipInterpolator(e, c, extrapolate=False)
 
     @cached_property
     def _ppf_interp(self) -> PchipInterpolator:
+        from scipy.interpolate import PchipInterpolator
+
         e, c = self._monotone
         return PchipInterpolator(c, e, extrapolate=False)
 

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from robacc.analysis.fitting import RegionFit
+if TYPE_CHECKING:
+    from robacc.analysis.fitting import RegionFit
 
 __all__ = ["band_figure", "bar_figure", "cartesian_figure", "component_figure", "map_figure", "plot_fits"]
 
