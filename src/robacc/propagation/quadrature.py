@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.stats import qmc
 
 from robacc.model import Workspace, wrap_angle
 
@@ -300,6 +299,8 @@ def gauss_nodes(
 
 def sobol_nodes(ws: Workspace, *, points: int = 2**13, seed: int = 0) -> ConfigurationNodes:
     """``points`` scrambled Sobol configurations inside the restricted box (restrictions by rejection)."""
+    from scipy.stats import qmc
+
     assert ws.ranges is not None
     lo, hi = ws.ranges[:, 0], ws.ranges[:, 1]
     acc = max(ws.acceptance(np.random.default_rng(seed), 50_000), 1e-3)
