@@ -1,0 +1,164 @@
+"""How fast the command line answers: whole processes, as a shell loop or another tool runs them.
+
+    .venv/bin/python benchmarks/bench_cli.py [--repeat 5] [--src DIR]
+
+(``--src``: time another checkout's src/ instead of this one's, e.g. the code before a change.)
+
+1. Wall time of whole processes, the median of ``--repeat`` runs after one warm-up run (which fills
+   numba's on-disk cache): the interpreter alone, ``python -c "import numpy"`` (the baseline, in the
+   same run), ``robacc --help`` and ``robacc summary <demo study> --json``, and the imports that
+   stand between the summary and its work.
+2. Where a summary's time goes, inside fresh processes (medians of ``--repeat``): each import in the
+   order the command needs it, the first propagation (which loads the compiled kernels from numba's
+   cache and starts numba's compiler context) and a second one (the work alone).
+3. Whether a second process loads the kernels from numba's cache or compiles them again
+   (NUMBA_DEBUG_CACHE).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEMO = ROOT / "src" / "robacc" / "studies" / "puma560_mixed.toml"
+
+#: the ``robacc`` console script beside this interpreter (what a user runs), else its equivalent
+SCRIPT = Path(sys.executable).with_name("robacc")
+ROBACC = (
+    [sys.executable, str(SCRIPT)]
+    if SCRIPT.exists()
+    else [sys.executable, "-c", "import sys; from robacc.cli import main; sys.exit(main())"]
+)
+
+
+#: the src/ folder whose robacc the children import (--src)
+SRC = ROOT / "src"
+
+
+def env() -> dict[str, str]:
+    """The children import the robacc in :data:`SRC`."""
+    path = [str(SRC), *filter(None, [os.environ.get("PYTHONPATH")])]
+    return {**os.environ, "PYTHONPATH": os.pathsep.join(path)}
+
+
+def wall(cmd: list[str], repeat: int) -> tuple[float, list[float]]:
+    """Median wall time of ``cmd`` as a whole process over ``repeat`` runs, after one warm-up."""
+    subprocess.run(cmd, check=True, capture_output=True, env=env())
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True, env=env())
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), times
+
+
+#: run in a fresh process: the summary's imports one by one, in the order the command needs them
+BREAKDOWN = r"""
+import json, sys, time
+t = [time.perf_counter()]
+rows = []
+def step(label):
+    t.append(time.perf_counter()); rows.append((label, t[-1] - t[-2]))
+import click, robacc.cli; step("click and robacc.cli (what --help loads)")
+import numpy; step("numpy")
+import numba; step("numba")
+import scipy.special; step("scipy.special")
+import scipy.fft; step("scipy.fft")
+import scipy.interpolate; step("scipy.interpolate")
+import scipy.stats; step("scipy.stats")
+import robacc.distributions; step("robacc.distributions (beyond the above)")
+from robacc.io import load_study
+from robacc.propagation import propagate
+import robacc.report.text
+try:
+    import robacc.cli.study
+except ImportError:  # a checkout from before the command line was split
+    pass
+step("the rest of robacc the summary imports")
+study = load_study(sys.argv[1]); step("reading the study")
+propagate(study, twin=False); step("first propagation (kernels loaded from the cache, numba's context started)")
+propagate(study, twin=False); step("second propagation (the work alone)")
+print(json.dumps(rows))
+"""
+
+
+def breakdown(repeat: int) -> list[tuple[str, float]]:
+    """Each step's median over ``repeat`` fresh processes."""
+    runs = []
+    for _ in range(repeat):
+        out = subprocess.run(
+            [sys.executable, "-c", BREAKDOWN, str(DEMO)],
+            check=True,
+            capture_output=True,
+            text=True,
+            env=env(),
+        )
+        runs.append(json.loads(out.stdout.splitlines()[-1]))
+    return [(label, statistics.median(run[i][1] for run in runs)) for i, (label, _) in enumerate(runs[0])]
+
+
+def cache_report() -> str:
+    """What numba says about its cache when a summary runs in a second process."""
+    cmd = [*ROBACC, "summary", str(DEMO), "--json"]
+    subprocess.run(cmd, check=True, capture_output=True, env=env())
+    r = subprocess.run(
+        cmd, check=True, capture_output=True, text=True, env={**env(), "NUMBA_DEBUG_CACHE": "1"}
+    )
+    lines = r.stdout.splitlines() + r.stderr.splitlines()
+    loaded = sum("data loaded from" in line for line in lines)
+    saved = sum("data saved to" in line for line in lines)
+    return f"second process: {loaded} kernel(s) loaded from numba's cache, {saved} compiled and saved"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--repeat", type=int, default=5, help="runs per command (median)")
+    parser.add_argument(
+        "--src", type=Path, default=SRC, help="the src/ folder to time (default: this checkout's)"
+    )
+    args = parser.parse_args()
+    global SRC
+    SRC = args.src.resolve()
+    py = [sys.executable, "-c"]
+    rows = [
+        ("python -c pass", [*py, "pass"], None),
+        ('python -c "import numpy"', [*py, "import numpy"], None),
+        ("robacc --help", [*ROBACC, "--help"], 0.25),
+        ("robacc summary puma560_mixed.toml --json", [*ROBACC, "summary", str(DEMO), "--json"], 0.5),
+        ("robacc show puma560", [*ROBACC, "show", "puma560"], None),
+        ("robacc models", [*ROBACC, "models"], None),
+        ('python -c "import numpy, numba"', [*py, "import numpy, numba"], None),
+        ('python -c "import scipy.special"', [*py, "import scipy.special"], None),
+        ('python -c "import scipy.stats"', [*py, "import scipy.stats"], None),
+        (
+            "numpy, numba, scipy.special, .fft, .interpolate",
+            [*py, "import numpy, numba, scipy.special, scipy.fft, scipy.interpolate"],
+            None,
+        ),
+    ]
+    print(
+        f"{len(os.sched_getaffinity(0))} cores, Python {sys.version.split()[0]}, load {os.getloadavg()[0]:.2f}"
+    )
+    print(f"{'whole process':<52} {'median':>8} {'target':>7}   runs (s)")
+    for label, cmd, target in rows:
+        median, times = wall(cmd, args.repeat)
+        goal = f"{target:.2f}" if target else ""
+        print(f"{label:<52} {median:8.3f} {goal:>7}   {' '.join(f'{x:.3f}' for x in times)}")
+    print(f"\n{'inside a summary process (medians)':<78} {'s':>7}")
+    total = 0.0
+    for label, seconds in breakdown(args.repeat):
+        total += seconds
+        print(f"{label:<78} {seconds:7.3f}")
+    print(f"{'total (without the interpreter start)':<78} {total:7.3f}")
+    print("\n" + cache_report())
+
+
+if __name__ == "__main__":
+    main()
