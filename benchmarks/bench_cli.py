@@ -118,13 +118,13 @@ def cache_report() -> str:
 
 
 def main() -> None:
+    global SRC
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeat", type=int, default=5, help="runs per command (median)")
     parser.add_argument(
         "--src", type=Path, default=SRC, help="the src/ folder to time (default: this checkout's)"
     )
     args = parser.parse_args()
-    global SRC
     SRC = args.src.resolve()
     py = [sys.executable, "-c"]
     rows = [
