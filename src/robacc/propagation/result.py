@@ -9,14 +9,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.interpolate import PchipInterpolator
 
 from robacc.exceptions import InputError
 from robacc.units import Units
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PchipInterpolator
 
 FloatArray = NDArray[np.float64]
 
@@ -93,6 +95,8 @@ class ComponentResult:
 
     @cached_property
     def _cdf_interp(self) -> PchipInterpolator:
+        from scipy.interpolate import PchipInterpolator
+
         e, c = self._monotone
         return PchipInterpolator(e, c, extrapolate=False)
 
@@ -102,6 +106,8 @@ class ComponentResult:
         noise, down to 6e-198 for a smoothed empirical law): their slopes overflow PCHIP's derivative
         estimate, and no quantile level a user asks for falls in them; the cell constraint of
         :meth:`ppf` keeps the quantile where the mass is all the same."""
+        from scipy.interpolate import PchipInterpolator
+
         e, c = self._monotone
         ok = np.concatenate([[True], np.diff(c) > 1e-15])
         return PchipInterpolator(c[ok], e[ok], extrapolate=False)
