@@ -61,14 +61,10 @@ def two_dof_dy(y: float, domain: tuple[float, float] | None, n_q: int = 240, n_e
     t1, _ = _grid(-np.pi / 2, np.pi / 2, n_q)
     t2, _ = _grid(-np.pi / 2, np.pi / 2, n_q)
     e1, he = _grid(LO, HI, n_e)
-    T1, T2, E1 = np.meshgrid(t1, t2, e1, indexing="ij", sparse=True)
+    T1, T2 = np.meshgrid(t1, t2, indexing="ij", sparse=True)
     keep = _mask([T1, T1 + T2], domain)
     a, b = np.cos(T1) + np.cos(T1 + T2), np.cos(T1 + T2)
-    ok = np.abs(b) > 1e-9
-    b_ = np.where(ok, b, 1.0)
-    f = gravity_pdf(E1, T1) * gravity_pdf((y - a * E1) / b_, T1 + T2) / np.abs(b_)
-    f = np.where(ok & keep, f, 0.0).sum(axis=2) * he
-    return float(f.sum() / keep[:, :, 0].sum())
+    return _cells(y, keep, np.abs(b) > 1e-9, a, b, t1, T1 + T2, e1, he)
 
 
 def three_dof_dz(y: float, domain: tuple[float, float] | None, n_q: int = 240, n_e: int = 160) -> float:
@@ -78,11 +74,31 @@ def three_dof_dz(y: float, domain: tuple[float, float] | None, n_q: int = 240, n
     t2, _ = _grid(-np.pi / 2, np.pi / 2, n_q)
     t3, _ = _grid(-np.pi / 2, np.pi / 2, n_q)
     e2, he = _grid(LO, HI, n_e)
-    T2, T3, E2 = np.meshgrid(t2, t3, e2, indexing="ij", sparse=True)
+    T2, T3 = np.meshgrid(t2, t3, indexing="ij", sparse=True)
     keep = _mask([T2, T2 + T3], domain)
     a, b = -(a2 * np.cos(T2) + a3 * np.cos(T2 + T3)), -a3 * np.cos(T2 + T3)
-    ok = np.abs(b) > 1e-9
-    b_ = np.where(ok, b, 1.0)
-    f = gravity_pdf(E2, T2) * gravity_pdf((y - a * E2) / b_, T2 + T3) / np.abs(b_)
-    f = np.where(ok & keep, f, 0.0).sum(axis=2) * he
-    return float(f.sum() / keep[:, :, 0].sum())
+    return _cells(y, keep, np.abs(b) > 1e-9, a, b, t2, T2 + T3, e2, he)
+
+
+def _cells(
+    y: float,
+    keep: np.ndarray,
+    ok: np.ndarray,
+    a: np.ndarray,
+    b: np.ndarray,
+    t: np.ndarray,
+    angle2: np.ndarray,
+    e: np.ndarray,
+    he: float,
+) -> float:
+    """The midpoint rule of programs B.3 and B.4 for dY or dZ = a e1 + b e2 at y, e2 solved: the mean
+    over the (theta, theta') cells of the domain (``keep``, rows by the first angle ``t``) of
+    sum_e f_1(e) f_2((y - a e) / b) / |b| he. A cell outside the domain or with b = 0 (``ok`` false)
+    adds zero, as in the Fortran, so only the others are evaluated, each over the whole e grid."""
+    shape = np.broadcast(keep, ok, a, b, angle2).shape
+    rows, cols = np.nonzero(np.broadcast_to(keep & ok, shape))
+    pick = lambda v: np.broadcast_to(v, shape)[rows, cols][:, None]  # noqa: E731
+    a_, b_ = pick(a), pick(b)
+    f1 = gravity_pdf(e[None, :], t[:, None])[rows]  # the first error's density depends on t alone
+    f = f1 * gravity_pdf((y - a_ * e[None, :]) / b_, pick(angle2)) / np.abs(b_)
+    return float((f.sum(axis=1) * he).sum() / np.broadcast_to(keep, shape).sum())
