@@ -8,14 +8,15 @@ minute, run by ``robacc reproduce thesis``)."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from robacc import thesis
+from robacc.cli import main
 from robacc.propagation import propagate
 from robacc.report.reproduce import reproduce_thesis
 
@@ -152,28 +153,18 @@ def test_figures_table_shows_the_bias_the_normal_model_misses(out: Path) -> None
     assert "| fig4_7 | dY (m) | horizontal |" in (out / "figures.md").read_text()
 
 
-def test_cli_reproduce_one_chapter(tmp_path: Path) -> None:
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "robacc.cli",
-            "reproduce",
-            "thesis",
-            "--out",
-            str(tmp_path),
-            "--chapter",
-            "4",
-            "--domain",
-            "vertical",
-            "--quiet",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
+def test_cli_reproduce_one_chapter(out: Path, tmp_path: Path) -> None:
+    # in process (the command line's exit status as a real process is checked in tests/cli): the
+    # command writes one chapter and domain, the same bytes as reproduce_thesis for those figures
+    r = CliRunner().invoke(
+        main,
+        ["reproduce", "thesis", "--out", str(tmp_path), "--chapter", "4", "--domain", "vertical", "--quiet"],
     )
-    assert r.returncode == 0, r.stderr
-    assert sorted(p.name for p in tmp_path.glob("*.csv")) == ["fig4_13.csv", "fig4_5.csv", "fig4_9.csv"]
+    assert r.exit_code == 0, r.output
+    written = sorted(p.name for p in tmp_path.glob("*.csv"))
+    assert written == ["fig4_13.csv", "fig4_5.csv", "fig4_9.csv"]
+    for name in written:
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
 
 
 @pytest.mark.parametrize("name", ["thesis3dof_all15.toml", "puma560_workspace.toml"])
