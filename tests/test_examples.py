@@ -1,18 +1,19 @@
 """examples/: every study file is read; the URDF example runs end to end and its exact answer agrees
-with Monte Carlo through the nonlinear kinematics. (The thesis and PUMA examples run in test_thesis.py
+with Monte Carlo through the nonlinear kinematics. The commands run in this process (a real process's
+exit status is checked in tests/cli). (The thesis and PUMA examples run in test_thesis.py
 and test_analysis.py.)"""
 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from robacc import models
+from robacc.cli import main
 from robacc.io import load_study
 from robacc.propagation import propagate
 
@@ -21,10 +22,8 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*.toml")), ids=lambda p: p.name)
 def test_every_example_study_is_read(path):
-    run = subprocess.run(
-        [sys.executable, "-m", "robacc.cli", "check", str(path)], capture_output=True, text=True
-    )
-    assert run.returncode == 0, run.stderr
+    run = CliRunner().invoke(main, ["check", str(path)], catch_exceptions=False)
+    assert run.exit_code == 0, run.stderr
     assert run.stdout.startswith(f"{path}: ok")
 
 
@@ -33,11 +32,9 @@ def test_the_urdf_example_is_the_ur5_and_runs(tmp_path):
     ur5 = models.get("ur5")
     q = np.random.default_rng(0).uniform(-3, 3, size=(50, 6))
     np.testing.assert_allclose(s.robot.fkine(q), ur5.fkine(q), atol=1e-12)
-    run = subprocess.run(
+    run = CliRunner().invoke(
+        main,
         [
-            sys.executable,
-            "-m",
-            "robacc.cli",
             "run",
             str(EXAMPLES / "ur5_urdf_placements.toml"),
             "--out",
@@ -46,10 +43,9 @@ def test_the_urdf_example_is_the_ur5_and_runs(tmp_path):
             "200000",
             "--quiet",
         ],
-        capture_output=True,
-        text=True,
+        catch_exceptions=False,
     )
-    assert run.returncode == 0, run.stderr
+    assert run.exit_code == 0, run.stderr
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert set(summary["components"]) == {"dX", "dY", "dZ", "deltaX", "deltaY", "deltaZ"}
     exact = propagate(s, twin=False)

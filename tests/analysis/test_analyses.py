@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner, Result
 from scipy import stats
 
 from robacc import models
@@ -22,6 +21,7 @@ from robacc.analysis.iso9283 import cube_poses, iso9283
 from robacc.analysis.pointwise import grid_configurations, pointwise
 from robacc.analysis.sensitivity import sensitivity
 from robacc.analysis.tolerance import allocate
+from robacc.cli import main
 from robacc.distributions import Normal
 from robacc.io import load_robot, load_study, robot_to_toml
 from robacc.kinematics import COMPONENTS
@@ -33,10 +33,10 @@ PUMA = str(files("robacc") / "studies" / "puma560_mixed.toml")
 GRAVITY = str(ROOT / "examples" / "thesis3dof_gravity.toml")
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "robacc.cli", *args], capture_output=True, text=True, check=False
-    )
+def _cli(*args: str) -> Result:
+    """The command line in this process (a real process's exit status is checked in tests/cli); an
+    exception other than a user error propagates, as a traceback would show in a real process."""
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
 
 
 # --- sensitivity ---------------------------------------------------------------------------------
@@ -240,7 +240,7 @@ def test_calibrate_cli_writes_a_robot_file_that_loads_back(tmp_path: Path) -> No
         "--report",
         str(tmp_path / "cal.json"),
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     cal = calibrate(models.get("puma560"), q, meas)
     loaded = load_robot(out)
     np.testing.assert_allclose(loaded.fkine(q)[:, :3, 3], cal.robot.fkine(q)[:, :3, 3], atol=1e-9)
@@ -293,7 +293,7 @@ def test_map_and_trajectory_commands(tmp_path: Path) -> None:
         str(tmp_path / "m"),
         "--quiet",
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     header = (tmp_path / "m" / "map.csv").read_text().splitlines()[0].split(",")
     assert header[:9] == ["q1", "q2", "q3", "q4", "q5", "q6", "x", "y", "z"] and "dZ_std" in header
     assert header[-1] == "P(|dP|<=0.5)"
@@ -302,7 +302,7 @@ def test_map_and_trajectory_commands(tmp_path: Path) -> None:
     r = _cli(
         "trajectory", PUMA, "--waypoints", str(way), "--steps", "6", "--out", str(tmp_path / "t"), "--quiet"
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     rows = (tmp_path / "t" / "trajectory.csv").read_text().splitlines()
     assert rows[0].startswith("s,q1,") and len(rows) == 7
     first = [float(v) for v in rows[1].split(",")]
@@ -313,11 +313,11 @@ def test_analysis_commands_reject_bad_input(tmp_path: Path) -> None:
     bad_csv = tmp_path / "bad.csv"
     bad_csv.write_text("q1,q2,q3,q4,q5,q6\n0,45,180,0,45,0\n0,x,180,0,45,0\n")
     r = _cli("trajectory", PUMA, "--waypoints", str(bad_csv), "--out", str(tmp_path / "t"))
-    assert r.returncode == 2 and f"{bad_csv}: q2, line 3 = 'x': must be a number" in r.stderr, r.stderr
+    assert r.exit_code == 2 and f"{bad_csv}: q2, line 3 = 'x': must be a number" in r.stderr, r.stderr
     no_xyz = tmp_path / "no_xyz.csv"
     no_xyz.write_text("q1,q2,q3,q4,q5,q6\n0,45,180,0,45,0\n")
     r = _cli("calibrate", "puma560", str(no_xyz), "--out", str(tmp_path / "c.toml"))
-    assert r.returncode == 2 and f"{no_xyz}: x: no such column" in r.stderr, r.stderr
+    assert r.exit_code == 2 and f"{no_xyz}: x: no such column" in r.stderr, r.stderr
     assert not (tmp_path / "c.toml").exists()
     for args in (
         ["map", PUMA, "--over", "q9", "--out", str(tmp_path)],
@@ -328,7 +328,7 @@ def test_analysis_commands_reject_bad_input(tmp_path: Path) -> None:
         ["iso9283", PUMA, "--centre", "1,2", "--edge", "100"],
     ):
         r = _cli(*args)
-        assert r.returncode == 2, (args, r.stderr)
+        assert r.exit_code == 2, (args, r.stderr)
         assert "Traceback" not in r.stderr and r.stderr.startswith("robacc: error:"), r.stderr
 
 
@@ -347,7 +347,7 @@ def test_calibration_example_recovers_its_true_errors(tmp_path: Path) -> None:
         "--report",
         str(tmp_path / "cal.json"),
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     info = json.loads((tmp_path / "cal.json").read_text())
     assert info["rms_after"] < 0.05 * info["rms_before"]
     assert info["noise_sigma"] == pytest.approx(0.02, rel=0.25)  # mm, as written by the script
@@ -364,10 +364,10 @@ def test_calibration_example_recovers_its_true_errors(tmp_path: Path) -> None:
 
 def test_examples_run(tmp_path: Path) -> None:
     r = _cli("sensitivity", GRAVITY, "--no-tails", "--out", str(tmp_path / "s"))
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     assert "configuration" in r.stdout
     r = _cli("compensate", GRAVITY, "--by", "q2,q3", "--cells", "3", "--out", str(tmp_path / "c"))
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     assert (tmp_path / "c" / "compensation.csv").read_text().startswith("q2_from,q2_to,q3_from,q3_to,dX_mean")
 
 
@@ -402,7 +402,7 @@ def test_docs_commands_for_allocation_and_iso9283(tmp_path: Path) -> None:
         "--out",
         str(tmp_path / "alloc.json"),
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     out = json.loads((tmp_path / "alloc.json").read_text())
     assert out["success"] and out["worst_probability"] >= 0.9973 and set(out["sigmas"]) == {"a2", "d3", "a3"}
     r = _cli(
@@ -417,7 +417,7 @@ def test_docs_commands_for_allocation_and_iso9283(tmp_path: Path) -> None:
         "--out",
         str(tmp_path / "iso.json"),
     )
-    assert r.returncode == 0, r.stderr
+    assert r.exit_code == 0, r.stderr
     iso = json.loads((tmp_path / "iso.json").read_text())
     assert iso["predicted"] is True and [p["pose"] for p in iso["poses"]] == ["P1", "P2", "P3", "P4", "P5"]
     assert "PREDICTED" in r.stdout

@@ -4,15 +4,15 @@ table, the placement chain's error Jacobian against finite differences, safe par
 from __future__ import annotations
 
 import importlib.metadata
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 import robacc
 from robacc import models
+from robacc.cli import main
 from robacc.exceptions import InputError
 from robacc.io import load_study
 from robacc.io.urdf import load_urdf, robot_to_urdf
@@ -263,9 +263,7 @@ def test_placement_study_key_errors(tmp_path):
 def test_cli_reports_a_urdf_mistake_with_status_2(tmp_path):
     path = _urdf_study(tmp_path, "links", 'theta = { dist = "normal", sigma = 0.01 }')
     (tmp_path / "urdf" / "arm.urdf").write_text('<!DOCTYPE r [<!ENTITY a "b">]><robot name="&a;"/>')
-    run = subprocess.run(
-        [sys.executable, "-m", "robacc.cli", "summary", str(path), "--json"], capture_output=True, text=True
-    )
-    assert run.returncode == 2
+    run = CliRunner().invoke(main, ["summary", str(path), "--json"], catch_exceptions=False)
+    assert run.exit_code == 2
     assert "Traceback" not in run.stderr
     assert "arm.urdf" in run.stderr and "refused" in run.stderr
