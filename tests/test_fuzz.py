@@ -17,7 +17,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from click.testing import CliRunner
 
+from robacc.cli import main
 from robacc.exceptions import InputError
 from robacc.io import load_study, study_from_dict
 
@@ -127,10 +129,10 @@ def check_one(data: dict[str, Any], name: str, base: Path) -> str:
 def test_mutated_spec_examples_fail_cleanly(chunk: int) -> None:
     rng = random.Random(1000 + chunk)
     seen = {"ok": 0, "input error": 0}
+    parsed = [tomllib.loads(p.read_text()) for p in STUDIES]  # mutate() edits a deep copy
     for i in range(2600):
         src = STUDIES[(i + chunk) % len(STUDIES)]
-        data = tomllib.loads(src.read_text())
-        outcome = check_one(mutate(data, rng), src.name, src.parent)
+        outcome = check_one(mutate(parsed[(i + chunk) % len(STUDIES)], rng), src.name, src.parent)
         seen[outcome] += 1
     assert seen["input error"] > 1000 and seen["ok"] > 10  # both kinds of case are exercised
 
@@ -167,16 +169,22 @@ def test_check_command_exits_2_without_a_traceback(tmp_path: Path) -> None:
             continue
         path = tmp_path / f"bad{done}.toml"
         path.write_text(_dumps(bad))
-        r = subprocess.run(
-            [sys.executable, "-m", "robacc.cli", "check", str(path)],
-            capture_output=True,
-            text=True,
-            check=False,
-        )
+        # in this process (an exception other than InputError propagates and fails the test); the
+        # first one also as a real process, for its exit status and stderr
+        r = CliRunner().invoke(main, ["check", str(path)], catch_exceptions=False)
         if "could not be written" in r.stderr:
             continue
-        assert r.returncode == 2, r.stderr
+        assert r.exit_code == 2, r.stderr
         assert "Traceback" not in r.stderr and str(path) in r.stderr
+        if done == 0:
+            proc = subprocess.run(
+                [sys.executable, "-m", "robacc.cli", "check", str(path)],
+                capture_output=True,
+                text=True,
+                check=False,
+            )
+            assert proc.returncode == 2, proc.stderr
+            assert proc.stderr == r.stderr  # one line naming the file, no traceback
         done += 1
 
 
