@@ -14,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from robacc.analysis.pointwise import grid_configurations, pointwise
+from robacc.cli import main
 from robacc.exceptions import InputError
 from robacc.io import load_study
 from robacc.jobs import PARTIAL, ChunkStore
@@ -77,8 +79,14 @@ def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
 
 
 def test_cli_scheduler_address(cluster, tmp_path):
+    # the run on the cluster is a separate process, as a user's would be; the reference map and the
+    # unreachable address run in this process
     address = cluster.scheduler.address
-    ref = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet")
+    ref = CliRunner().invoke(
+        main,
+        ["map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet"],
+        catch_exceptions=False,
+    )
     run = _robacc(
         "map",
         str(PUMA),
@@ -94,22 +102,26 @@ def test_cli_scheduler_address(cluster, tmp_path):
         "--chunk",
         "2",
     )
-    assert ref.returncode == run.returncode == 0, run.stderr
+    assert ref.exit_code == run.returncode == 0, run.stderr
     assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
-    bad = _robacc(
-        "map",
-        str(PUMA),
-        "--over",
-        "q2",
-        "--steps",
-        "3",
-        "--out",
-        str(tmp_path / "c"),
-        "--quiet",
-        "--scheduler",
-        "tcp://127.0.0.1:9",
+    bad = CliRunner().invoke(
+        main,
+        [
+            "map",
+            str(PUMA),
+            "--over",
+            "q2",
+            "--steps",
+            "3",
+            "--out",
+            str(tmp_path / "c"),
+            "--quiet",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+        ],
+        catch_exceptions=False,
     )
-    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
+    assert bad.exit_code == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
 
 
 def _robacc(*args: str, **kw) -> subprocess.CompletedProcess:
