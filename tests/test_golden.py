@@ -78,5 +78,7 @@ def test_cli_outputs_are_byte_identical_to_the_golden_files(study, tmp_path):
     for name, text in outputs.items():
         golden = (folder / name).read_text()
         if text != golden:
-            diff = difflib.unified_diff(golden.splitlines(), text.splitlines(), "golden", "now", n=0, lineterm="")
+            diff = difflib.unified_diff(
+                golden.splitlines(), text.splitlines(), "golden", "now", n=0, lineterm=""
+            )
             pytest.fail(f"{folder.name}/{name} differs from the golden file:\n" + "\n".join(list(diff)[:12]))
