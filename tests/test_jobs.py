@@ -36,20 +36,6 @@ def _mc_numbers(result):
     }
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    """A LocalCluster of two worker processes, as a user would start one."""
-    import distributed
-
-    with (
-        distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as lc,
-        distributed.Client(lc) as client,
-    ):
-        yield client
-
-
 def test_monte_carlo_does_not_depend_on_the_chunk_size():
     s = load_study(GRAVITY)
     # None: every block in one chunk (the in-process default without a store)
@@ -58,70 +44,6 @@ def test_monte_carlo_does_not_depend_on_the_chunk_size():
     for r in runs[1:]:
         assert _mc_numbers(r) == _mc_numbers(runs[0])
         assert r.envelope == runs[0].envelope
-
-
-def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
-    s = load_study(GRAVITY)
-    local = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=2)
-    dask = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=1, scheduler=cluster)
-    assert _mc_numbers(dask) == _mc_numbers(local)
-    assert len(cluster.scheduler_info()["workers"]) == 2
-
-    p = load_study(PUMA)
-    q, _ = grid_configurations(p, [1], 3)
-    a = pointwise(p, q, envelope=1e-3, chunk=16)
-    b = pointwise(p, q, envelope=1e-3, chunk=1, scheduler=cluster)
-    for c in a.mean:
-        assert np.array_equal(a.mean[c], b.mean[c])
-        assert np.array_equal(a.std[c], b.std[c])
-        assert np.array_equal(a.quantile[c], b.quantile[c])
-    assert np.array_equal(a.envelope, b.envelope)
-
-
-def test_cli_scheduler_address(cluster, tmp_path):
-    # the run on the cluster is a separate process, as a user's would be; the reference map and the
-    # unreachable address run in this process
-    address = cluster.scheduler.address
-    ref = CliRunner().invoke(
-        main,
-        ["map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet"],
-        catch_exceptions=False,
-    )
-    run = _robacc(
-        "map",
-        str(PUMA),
-        "--over",
-        "q2",
-        "--steps",
-        "5",
-        "--out",
-        str(tmp_path / "b"),
-        "--quiet",
-        "--scheduler",
-        address,
-        "--chunk",
-        "2",
-    )
-    assert ref.exit_code == run.returncode == 0, run.stderr
-    assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
-    bad = CliRunner().invoke(
-        main,
-        [
-            "map",
-            str(PUMA),
-            "--over",
-            "q2",
-            "--steps",
-            "3",
-            "--out",
-            str(tmp_path / "c"),
-            "--quiet",
-            "--scheduler",
-            "tcp://127.0.0.1:9",
-        ],
-        catch_exceptions=False,
-    )
-    assert bad.exit_code == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
 
 
 def _robacc(*args: str, **kw) -> subprocess.CompletedProcess:
@@ -278,3 +200,83 @@ def test_a_signal_during_a_write_waits_for_the_write(tmp_path):
     finally:
         signal.signal(signal.SIGTERM, previous)
     assert store.finished() == {0, 1}
+
+
+# --- on a Dask cluster -----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two worker processes, as a user would start one (its tests come last in the
+    module, so that its idle workers do not share the two cores with the interrupted runs above)."""
+    import distributed
+
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as lc,
+        distributed.Client(lc) as client,
+    ):
+        yield client
+
+
+def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
+    s = load_study(GRAVITY)
+    local = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=2)
+    dask = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=1, scheduler=cluster)
+    assert _mc_numbers(dask) == _mc_numbers(local)
+    assert len(cluster.scheduler_info()["workers"]) == 2
+
+    p = load_study(PUMA)
+    q, _ = grid_configurations(p, [1], 3)
+    a = pointwise(p, q, envelope=1e-3, chunk=16)
+    b = pointwise(p, q, envelope=1e-3, chunk=1, scheduler=cluster)
+    for c in a.mean:
+        assert np.array_equal(a.mean[c], b.mean[c])
+        assert np.array_equal(a.std[c], b.std[c])
+        assert np.array_equal(a.quantile[c], b.quantile[c])
+    assert np.array_equal(a.envelope, b.envelope)
+
+
+def test_cli_scheduler_address(cluster, tmp_path):
+    # the run on the cluster is a separate process, as a user's would be; the reference map and the
+    # unreachable address run in this process
+    address = cluster.scheduler.address
+    ref = CliRunner().invoke(
+        main,
+        ["map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet"],
+        catch_exceptions=False,
+    )
+    run = _robacc(
+        "map",
+        str(PUMA),
+        "--over",
+        "q2",
+        "--steps",
+        "5",
+        "--out",
+        str(tmp_path / "b"),
+        "--quiet",
+        "--scheduler",
+        address,
+        "--chunk",
+        "2",
+    )
+    assert ref.exit_code == run.returncode == 0, run.stderr
+    assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
+    bad = CliRunner().invoke(
+        main,
+        [
+            "map",
+            str(PUMA),
+            "--over",
+            "q2",
+            "--steps",
+            "3",
+            "--out",
+            str(tmp_path / "c"),
+            "--quiet",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+        ],
+        catch_exceptions=False,
+    )
+    assert bad.exit_code == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
