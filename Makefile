@@ -1,6 +1,7 @@
 # Two commands on a fresh machine with Python 3.11 and pip:
 #   make demo   - create .venv, install robacc, run the main job on a built-in example
-#   make test   - the whole test suite, ruff and mypy, in the same venv
+#   make test   - the whole test suite, ruff and mypy, in the same venv (the tests on two worker
+#                 processes, each test module on one of them; the few marked serial alone after them)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -29,7 +30,8 @@ browser:
 	  echo "make: chromium is not installed; the browser test of report.html will be skipped"
 
 test: $(STAMP) browser
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadscope -m "not serial"
+	$(BIN)/python -m pytest -q -m serial
 	$(BIN)/ruff check src tests benchmarks
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy

@@ -76,6 +76,7 @@ print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.st
 """
 
 
+@pytest.mark.serial  # a block more or less in flight is about 20 MB; a busy second core shifts the peak
 @pytest.mark.parametrize("linear", [False, True], ids=["nonlinear", "first-order"])
 def test_monte_carlo_memory_does_not_grow_with_the_samples(linear):
     peak = {}
