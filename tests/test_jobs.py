@@ -14,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 from robacc.analysis.pointwise import grid_configurations, pointwise
+from robacc.cli import main
 from robacc.exceptions import InputError
 from robacc.io import load_study
 from robacc.jobs import PARTIAL, ChunkStore
@@ -34,20 +36,6 @@ def _mc_numbers(result):
     }
 
 
-@pytest.fixture(scope="module")
-def cluster():
-    """A LocalCluster of two worker processes, as a user would start one."""
-    import distributed
-
-    with (
-        distributed.LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as lc,
-        distributed.Client(lc) as client,
-    ):
-        yield client
-
-
 def test_monte_carlo_does_not_depend_on_the_chunk_size():
     s = load_study(GRAVITY)
     # None: every block in one chunk (the in-process default without a store)
@@ -56,60 +44,6 @@ def test_monte_carlo_does_not_depend_on_the_chunk_size():
     for r in runs[1:]:
         assert _mc_numbers(r) == _mc_numbers(runs[0])
         assert r.envelope == runs[0].envelope
-
-
-def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
-    s = load_study(GRAVITY)
-    local = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=2)
-    dask = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=1, scheduler=cluster)
-    assert _mc_numbers(dask) == _mc_numbers(local)
-    assert len(cluster.scheduler_info()["workers"]) == 2
-
-    p = load_study(PUMA)
-    q, _ = grid_configurations(p, [1], 3)
-    a = pointwise(p, q, envelope=1e-3, chunk=16)
-    b = pointwise(p, q, envelope=1e-3, chunk=1, scheduler=cluster)
-    for c in a.mean:
-        assert np.array_equal(a.mean[c], b.mean[c])
-        assert np.array_equal(a.std[c], b.std[c])
-        assert np.array_equal(a.quantile[c], b.quantile[c])
-    assert np.array_equal(a.envelope, b.envelope)
-
-
-def test_cli_scheduler_address(cluster, tmp_path):
-    address = cluster.scheduler.address
-    ref = _robacc("map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet")
-    run = _robacc(
-        "map",
-        str(PUMA),
-        "--over",
-        "q2",
-        "--steps",
-        "5",
-        "--out",
-        str(tmp_path / "b"),
-        "--quiet",
-        "--scheduler",
-        address,
-        "--chunk",
-        "2",
-    )
-    assert ref.returncode == run.returncode == 0, run.stderr
-    assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
-    bad = _robacc(
-        "map",
-        str(PUMA),
-        "--over",
-        "q2",
-        "--steps",
-        "3",
-        "--out",
-        str(tmp_path / "c"),
-        "--quiet",
-        "--scheduler",
-        "tcp://127.0.0.1:9",
-    )
-    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
 
 
 def _robacc(*args: str, **kw) -> subprocess.CompletedProcess:
@@ -335,3 +269,83 @@ def test_the_fingerprint_sees_the_data_a_study_refers_to(tmp_path):
     values[17] += 1e-9
     csv.write_text("err\n" + "\n".join(repr(float(v)) for v in values) + "\n")
     assert fingerprint(load_study(study)) != before
+
+
+# --- on a Dask cluster -----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def cluster():
+    """A LocalCluster of two worker processes, as a user would start one (its tests come last in the
+    module, so that its idle workers do not share the two cores with the interrupted runs above)."""
+    import distributed
+
+    with (
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as lc,
+        distributed.Client(lc) as client,
+    ):
+        yield client
+
+
+def test_monte_carlo_and_maps_on_two_dask_workers_equal_one_process(cluster):
+    s = load_study(GRAVITY)
+    local = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=2)
+    dask = propagate(s, "montecarlo", samples=300_000, seed=3, chunk_blocks=1, scheduler=cluster)
+    assert _mc_numbers(dask) == _mc_numbers(local)
+    assert len(cluster.scheduler_info()["workers"]) == 2
+
+    p = load_study(PUMA)
+    q, _ = grid_configurations(p, [1], 3)
+    a = pointwise(p, q, envelope=1e-3, chunk=16)
+    b = pointwise(p, q, envelope=1e-3, chunk=1, scheduler=cluster)
+    for c in a.mean:
+        assert np.array_equal(a.mean[c], b.mean[c])
+        assert np.array_equal(a.std[c], b.std[c])
+        assert np.array_equal(a.quantile[c], b.quantile[c])
+    assert np.array_equal(a.envelope, b.envelope)
+
+
+def test_cli_scheduler_address(cluster, tmp_path):
+    # the run on the cluster is a separate process, as a user's would be; the reference map and the
+    # unreachable address run in this process
+    address = cluster.scheduler.address
+    ref = CliRunner().invoke(
+        main,
+        ["map", str(PUMA), "--over", "q2", "--steps", "5", "--out", str(tmp_path / "a"), "--quiet"],
+        catch_exceptions=False,
+    )
+    run = _robacc(
+        "map",
+        str(PUMA),
+        "--over",
+        "q2",
+        "--steps",
+        "5",
+        "--out",
+        str(tmp_path / "b"),
+        "--quiet",
+        "--scheduler",
+        address,
+        "--chunk",
+        "2",
+    )
+    assert ref.exit_code == run.returncode == 0, run.stderr
+    assert (tmp_path / "a" / "map.csv").read_bytes() == (tmp_path / "b" / "map.csv").read_bytes()
+    bad = CliRunner().invoke(
+        main,
+        [
+            "map",
+            str(PUMA),
+            "--over",
+            "q2",
+            "--steps",
+            "3",
+            "--out",
+            str(tmp_path / "c"),
+            "--quiet",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+        ],
+        catch_exceptions=False,
+    )
+    assert bad.exit_code == 2 and "Traceback" not in bad.stderr and "--scheduler" in bad.stderr
