@@ -80,7 +80,11 @@ print(next(int(line.split()[1]) for line in open("/proc/self/status") if line.st
 @pytest.mark.parametrize("linear", [False, True], ids=["nonlinear", "first-order"])
 def test_monte_carlo_memory_does_not_grow_with_the_samples(linear):
     peak = {}
-    for n in (1_000_000, 6_000_000):  # from 1e6 on, the blocks in flight are at their steady state
+    # from 1e6 on, the blocks in flight are at their steady state; a block (65,536 samples of 6 outputs,
+    # 6 joints and 30 errors) is about 22 MB, and on a loaded machine a block or two more may be in flight
+    # (seen: +33 MB between 1e6 and 6e6). 50 MB between 1e6 and 1.1e7 still catches any growth with the
+    # samples: keeping a single float per sample would add 80 MB.
+    for n in (1_000_000, 11_000_000):
         out = subprocess.run(
             [sys.executable, "-c", CHILD, str(n), "1" if linear else "0"],
             capture_output=True,
@@ -88,4 +92,4 @@ def test_monte_carlo_memory_does_not_grow_with_the_samples(linear):
             check=True,
         )
         peak[n] = float(out.stdout.split()[-1])
-    assert peak[6_000_000] - peak[1_000_000] < 25, peak  # MB: 6x the samples, the same blocks in memory
+    assert peak[11_000_000] - peak[1_000_000] < 50, peak  # MB: 11x the samples, the same blocks in memory
