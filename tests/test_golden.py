@@ -8,9 +8,11 @@ Text, keys, headers and row counts must be identical, and every number equal to 
 largest magnitude in its CSV column or JSON component entry. Not byte for byte: in a process whose
 numba cache was cold (every CI run), the Gaussian twin's density over a random configuration differs in
 its last bits (6e-16 of its peak, the exact density not at all) from a process that loaded the
-kernels from the cache; the likely cause is allocation-dependent summation order in numpy's einsum and
-BLAS, not yet pinned down. With the history of the run that wrote the files, the outputs are
-byte-identical (checked when they were written and after each move)."""
+kernels from the cache. It comes from the characteristic-function lattice kernel
+(``mixture_cf_lattice_kernel``, compiled with ``parallel`` and ``fastmath``): freshly compiled and loaded
+from the cache, it rounds the all-normal (Gaussian twin) sums differently; with either option off the two
+agree. With the history of the run that wrote the files, the outputs are byte-identical (checked when
+they were written and after each move)."""
 
 from __future__ import annotations
 
